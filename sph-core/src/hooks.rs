@@ -1,0 +1,64 @@
+//! The points of a time step at which boundary conditions act.
+//!
+//! The core knows particle kinds but no wall or inlet: a boundary implements
+//! [`Boundary`] and is called at three fixed points of every step,
+//!
+//! ```text
+//!   ┌─ rate evaluation (once per leapfrog step, four times per RK4 step) ───┐
+//!   │  sort by cell → neighbour list → before_rates → renormalization → rates │
+//!   └────────────────────────────────────────────────────────────────────────┘
+//!   kick/drift (integrator) → after_drift → shifting → after_shifting
+//! ```
+//!
+//! so that, e.g., a wall sets its particles' pressure from the fluid before the
+//! rates, and an open boundary turns buffer particles into fluid after shifting.
+
+use crate::eos::EquationOfState;
+use crate::neighbours::NeighbourList;
+use crate::params::Parameters;
+use crate::particles::Particles;
+
+/// What a boundary may read about the run when it is called.
+#[derive(Debug, Clone, Copy)]
+pub struct HookContext<'a, const D: usize> {
+    /// Simulated time at the state the boundary sees (s).
+    pub time: f64,
+    /// Completed steps.
+    pub step: u64,
+    /// The run's parameters.
+    pub parameters: &'a Parameters<D>,
+    /// The equation of state in force.
+    pub eos: EquationOfState,
+}
+
+/// A boundary condition: walls, open boundaries, prescribed motion.
+///
+/// Every method has an empty default, so a boundary implements only the
+/// points it needs. Particles are addressed by slot within one call only: the
+/// core re-sorts them by cell at every step; use [`Particles::id`] to follow a
+/// particle from one call to the next.
+pub trait Boundary<const D: usize>: Send {
+    /// A short name for logs and error messages.
+    fn name(&self) -> &str;
+
+    /// Called at every rate evaluation after the neighbour list is built and
+    /// the equation of state applied to integrated particles, before any
+    /// neighbour sum. `neighbours` matches the current slots. Must not add or
+    /// remove particles.
+    fn before_rates(
+        &mut self,
+        _particles: &mut Particles<D>,
+        _neighbours: &NeighbourList<D>,
+        _ctx: &HookContext<D>,
+    ) {
+    }
+
+    /// Called once per step after the positions have been advanced, before
+    /// shifting. Must not add or remove particles (the shifting vectors of the
+    /// step are indexed by slot).
+    fn after_drift(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) {}
+
+    /// Called once per step after shifting, before the next rate evaluation.
+    /// May add and remove particles.
+    fn after_shifting(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) {}
+}

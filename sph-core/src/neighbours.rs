@@ -1,0 +1,610 @@
+//! Neighbour search: a dense cell grid built by counting sort, and a flat
+//! (CSR) list of interacting pairs with their kernel values cached.
+//!
+//! The grid has cells of edge ≥ R = κh, so the neighbours of a particle lie in
+//! its own cell and the 3^D cells around it. Cells are numbered row-major and
+//! filled by a counting sort, which also yields the permutation that sorts the
+//! particles by cell ([`CellGrid::order`]): applied to the particle arrays, it
+//! puts neighbours close together in memory. Axes may be periodic: a
+//! neighbouring cell across the period is visited with the image shift of its
+//! period, so each pair carries its minimum-image separation r_ij and no pass
+//! downstream ever needs to know about periodicity.
+//!
+//! The pair list is rebuilt at every rate evaluation; each pair stores
+//! r_ij = r_i − r_j, W_ij and ∇_i W_ij, so that the passes of an evaluation
+//! (renormalization, rates, shifting, boundaries) share one kernel evaluation.
+
+use crate::kernel::{Kernel, ScaledKernel};
+use crate::math::Vector;
+use rayon::prelude::*;
+use std::fmt;
+
+/// Which axes are periodic, and their periods [lower, upper).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Periodicity<const D: usize> {
+    /// Lower end of each periodic axis (ignored for non-periodic axes).
+    pub lower: Vector<D>,
+    /// Upper end of each periodic axis (ignored for non-periodic axes).
+    pub upper: Vector<D>,
+    /// Whether each axis wraps around.
+    pub periodic: [bool; D],
+}
+
+impl<const D: usize> Periodicity<D> {
+    /// No periodic axis.
+    pub fn none() -> Self {
+        Self {
+            lower: Vector::zeros(),
+            upper: Vector::zeros(),
+            periodic: [false; D],
+        }
+    }
+
+    /// Every axis periodic over the box [lower, upper).
+    pub fn all(lower: Vector<D>, upper: Vector<D>) -> Self {
+        Self {
+            lower,
+            upper,
+            periodic: [true; D],
+        }
+    }
+
+    /// Maps a position back into [lower, upper) along every periodic axis.
+    #[inline]
+    pub fn wrap(&self, x: &mut Vector<D>) {
+        for d in 0..D {
+            if self.periodic[d] {
+                let period = self.upper[d] - self.lower[d];
+                if x[d] < self.lower[d] || x[d] >= self.upper[d] {
+                    x[d] -= period * ((x[d] - self.lower[d]) / period).floor();
+                    // Rounding can land exactly on `upper`; that is the lower end.
+                    if x[d] >= self.upper[d] {
+                        x[d] = self.lower[d];
+                    }
+                }
+            }
+        }
+    }
+
+    /// The minimum-image separation a − b.
+    #[inline]
+    pub fn separation(&self, a: &Vector<D>, b: &Vector<D>) -> Vector<D> {
+        let mut d = a - b;
+        for k in 0..D {
+            if self.periodic[k] {
+                let period = self.upper[k] - self.lower[k];
+                d[k] -= period * (d[k] / period).round();
+            }
+        }
+        d
+    }
+}
+
+/// Why the cell grid could not be built.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GridError {
+    /// A particle position is NaN or infinite.
+    NonFinitePosition {
+        /// Slot of the particle in the arrays.
+        index: usize,
+    },
+    /// A periodic axis is shorter than three cells of edge R, so a particle
+    /// would meet the same neighbour through two images.
+    PeriodTooShort {
+        /// The axis.
+        axis: usize,
+        /// Its period.
+        period: f64,
+        /// The kernel support R.
+        radius: f64,
+    },
+    /// The particles spread over so many cells that the dense grid would not
+    /// fit in memory (a particle has flown far away).
+    TooManyCells {
+        /// Cells the grid would need.
+        cells: usize,
+        /// Particles to place.
+        particles: usize,
+    },
+}
+
+impl fmt::Display for GridError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            GridError::NonFinitePosition { index } => {
+                write!(f, "particle in slot {index} has a non-finite position")
+            }
+            GridError::PeriodTooShort { axis, period, radius } => write!(
+                f,
+                "periodic axis {axis} has period {period}, less than 3 kernel supports (3 × {radius})"
+            ),
+            GridError::TooManyCells { cells, particles } => write!(
+                f,
+                "the particles spread over {cells} grid cells for {particles} particles: \
+                 a particle has left the flow region"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for GridError {}
+
+/// The most cells per particle the dense grid accepts before it reports
+/// [`GridError::TooManyCells`]: a channel flow needs about one cell per
+/// 4–10 particles, so 64 is only exceeded by a particle flying off.
+const MAX_CELLS_PER_PARTICLE: usize = 64;
+
+/// A dense cell grid over the particles' bounding box (or the period, on
+/// periodic axes), filled by counting sort.
+#[derive(Debug, Clone)]
+pub struct CellGrid<const D: usize> {
+    lower: Vector<D>,
+    cell_size: Vector<D>,
+    dims: Vec<usize>,
+    strides: Vec<usize>,
+    periodic: Vec<bool>,
+    period: Vector<D>,
+    /// `cell_start[c]..cell_start[c + 1]` indexes `order` for cell c.
+    cell_start: Vec<u32>,
+    cell_of: Vec<u32>,
+    /// Particle slots in cell order.
+    order: Vec<u32>,
+    scratch: Vec<u32>,
+}
+
+impl<const D: usize> Default for CellGrid<D> {
+    fn default() -> Self {
+        Self {
+            lower: Vector::zeros(),
+            cell_size: Vector::zeros(),
+            dims: Vec::new(),
+            strides: Vec::new(),
+            periodic: Vec::new(),
+            period: Vector::zeros(),
+            cell_start: Vec::new(),
+            cell_of: Vec::new(),
+            order: Vec::new(),
+            scratch: Vec::new(),
+        }
+    }
+}
+
+impl<const D: usize> CellGrid<D> {
+    /// Rebuilds the grid for `positions` with cells of edge at least `radius`.
+    pub fn build(
+        &mut self,
+        positions: &[Vector<D>],
+        radius: f64,
+        periodicity: &Periodicity<D>,
+    ) -> Result<(), GridError> {
+        self.layout(positions, radius, periodicity)?;
+        self.cell_of.clear();
+        self.cell_of.resize(positions.len(), 0);
+        let lower = self.lower;
+        let cell_size = self.cell_size;
+        let dims = &self.dims;
+        let strides = &self.strides;
+        self.cell_of
+            .par_iter_mut()
+            .zip(positions.par_iter())
+            .for_each(|(c, x)| {
+                let mut flat = 0;
+                for d in 0..D {
+                    let k = ((x[d] - lower[d]) / cell_size[d]).floor();
+                    let k = (k.max(0.0) as usize).min(dims[d] - 1);
+                    flat += k * strides[d];
+                }
+                *c = flat as u32;
+            });
+        self.counting_sort();
+        Ok(())
+    }
+
+    fn layout(
+        &mut self,
+        positions: &[Vector<D>],
+        radius: f64,
+        periodicity: &Periodicity<D>,
+    ) -> Result<(), GridError> {
+        if let Some(index) = positions.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
+            return Err(GridError::NonFinitePosition { index });
+        }
+        let mut lo = Vector::<D>::repeat(f64::INFINITY);
+        let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
+        for x in positions {
+            lo = lo.inf(x);
+            hi = hi.sup(x);
+        }
+        self.dims.clear();
+        self.periodic.clear();
+        for d in 0..D {
+            if periodicity.periodic[d] {
+                let period = periodicity.upper[d] - periodicity.lower[d];
+                let n = (period / radius).floor() as usize;
+                if n < 3 {
+                    return Err(GridError::PeriodTooShort {
+                        axis: d,
+                        period,
+                        radius,
+                    });
+                }
+                self.lower[d] = periodicity.lower[d];
+                self.cell_size[d] = period / n as f64;
+                self.period[d] = period;
+                self.dims.push(n);
+                self.periodic.push(true);
+            } else {
+                let (a, b) = if positions.is_empty() {
+                    (0.0, 0.0)
+                } else {
+                    (lo[d], hi[d])
+                };
+                let n = ((b - a) / radius).floor() as usize + 1;
+                self.lower[d] = a;
+                self.cell_size[d] = radius;
+                self.period[d] = 0.0;
+                self.dims.push(n);
+                self.periodic.push(false);
+            }
+        }
+        let cells: usize = self.dims.iter().product();
+        if cells > MAX_CELLS_PER_PARTICLE * positions.len().max(1024) {
+            return Err(GridError::TooManyCells {
+                cells,
+                particles: positions.len(),
+            });
+        }
+        // Axis 0 varies fastest.
+        self.strides.clear();
+        let mut stride = 1;
+        for d in 0..D {
+            self.strides.push(stride);
+            stride *= self.dims[d];
+        }
+        Ok(())
+    }
+
+    /// Stable counting sort of the particle slots by cell.
+    fn counting_sort(&mut self) {
+        let cells: usize = self.dims.iter().product();
+        self.cell_start.clear();
+        self.cell_start.resize(cells + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.order.clear();
+        self.order.resize(self.cell_of.len(), 0);
+        let next = &mut self.scratch;
+        next.clear();
+        next.extend_from_slice(&self.cell_start);
+        for (i, &c) in self.cell_of.iter().enumerate() {
+            let slot = &mut next[c as usize];
+            self.order[*slot as usize] = i as u32;
+            *slot += 1;
+        }
+    }
+
+    /// The particle slots in cell order: the permutation that sorts particles by cell.
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// Records that the particle arrays were permuted by [`CellGrid::order`],
+    /// so that slot k now holds the k-th particle in cell order.
+    pub fn mark_sorted(&mut self) {
+        let Self {
+            order,
+            cell_of,
+            scratch,
+            ..
+        } = self;
+        scratch.clear();
+        scratch.extend(order.iter().map(|&i| cell_of[i as usize]));
+        std::mem::swap(cell_of, scratch);
+        for (k, slot) in order.iter_mut().enumerate() {
+            *slot = k as u32;
+        }
+    }
+
+    /// Calls `visit(j, shift)` for every particle slot j in the cells around
+    /// `cell` (including it), where `shift` is the periodic image offset to add
+    /// to r_j for the separation to be the minimum image.
+    #[inline]
+    fn for_each_candidate(&self, cell: u32, mut visit: impl FnMut(u32, &Vector<D>)) {
+        let coord: [usize; D] = std::array::from_fn(|d| (cell as usize / self.strides[d]) % self.dims[d]);
+        let offsets = 3usize.pow(D as u32);
+        for o in 0..offsets {
+            let mut flat = 0;
+            let mut shift = Vector::<D>::zeros();
+            let mut inside = true;
+            let mut code = o;
+            for d in 0..D {
+                let delta = (code % 3) as isize - 1;
+                code /= 3;
+                let k = coord[d] as isize + delta;
+                let n = self.dims[d] as isize;
+                let k = if k < 0 {
+                    if !self.periodic[d] {
+                        inside = false;
+                        break;
+                    }
+                    shift[d] = -self.period[d];
+                    k + n
+                } else if k >= n {
+                    if !self.periodic[d] {
+                        inside = false;
+                        break;
+                    }
+                    shift[d] = self.period[d];
+                    k - n
+                } else {
+                    k
+                };
+                flat += k as usize * self.strides[d];
+            }
+            if !inside {
+                continue;
+            }
+            let (a, b) = (self.cell_start[flat] as usize, self.cell_start[flat + 1] as usize);
+            for &j in &self.order[a..b] {
+                visit(j, &shift);
+            }
+        }
+    }
+}
+
+/// One interacting pair (i, j) as seen from particle i.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pair<const D: usize> {
+    /// Slot of the neighbour j.
+    pub j: u32,
+    /// r_ij = r_i − r_j (minimum image).
+    pub r_ij: Vector<D>,
+    /// |r_ij|.
+    pub distance: f64,
+    /// W_ij.
+    pub w: f64,
+    /// ∇_i W_ij.
+    pub grad_w: Vector<D>,
+}
+
+/// The neighbours of every particle within R (excluding itself), as one flat list.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList<const D: usize> {
+    start: Vec<u32>,
+    pairs: Vec<Pair<D>>,
+}
+
+/// Particles per parallel task when the pair list is filled.
+const BLOCK: usize = 512;
+
+impl<const D: usize> NeighbourList<D> {
+    /// Rebuilds the list for `positions` from a grid built on the same positions.
+    pub fn build<K: Kernel>(
+        &mut self,
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+    ) {
+        let n = positions.len();
+        let r2 = kernel.radius_squared();
+        let pair_of = |i: usize, j: u32, shift: &Vector<D>| -> Option<Pair<D>> {
+            if j as usize == i {
+                return None;
+            }
+            let r_ij = positions[i] - (positions[j as usize] + shift);
+            let d2 = r_ij.norm_squared();
+            if d2 >= r2 {
+                return None;
+            }
+            let distance = d2.sqrt();
+            Some(Pair {
+                j,
+                r_ij,
+                distance,
+                w: kernel.value(distance),
+                grad_w: kernel.gradient(&r_ij, distance),
+            })
+        };
+
+        self.start.clear();
+        self.start.resize(n + 1, 0);
+        self.start[1..].par_iter_mut().enumerate().for_each(|(i, count)| {
+            let mut c = 0;
+            grid.for_each_candidate(grid.cell_of[i], |j, s| c += pair_of(i, j, s).is_some() as u32);
+            *count = c;
+        });
+        for i in 0..n {
+            self.start[i + 1] += self.start[i];
+        }
+        let empty = Pair {
+            j: 0,
+            r_ij: Vector::zeros(),
+            distance: 0.0,
+            w: 0.0,
+            grad_w: Vector::zeros(),
+        };
+        self.pairs.clear();
+        self.pairs.resize(self.start[n] as usize, empty);
+
+        let mut blocks = Vec::with_capacity(n / BLOCK + 1);
+        let mut rest: &mut [Pair<D>] = &mut self.pairs;
+        for b in (0..n).step_by(BLOCK) {
+            let end = (b + BLOCK).min(n);
+            let len = (self.start[end] - self.start[b]) as usize;
+            let (head, tail) = rest.split_at_mut(len);
+            blocks.push((b, end, head));
+            rest = tail;
+        }
+        let start = &self.start;
+        blocks.into_par_iter().for_each(|(b, end, out)| {
+            let mut k = 0;
+            for i in b..end {
+                debug_assert_eq!(k, (start[i] - start[b]) as usize);
+                grid.for_each_candidate(grid.cell_of[i], |j, s| {
+                    if let Some(p) = pair_of(i, j, s) {
+                        out[k] = p;
+                        k += 1;
+                    }
+                });
+            }
+        });
+    }
+
+    /// The neighbours of particle i, in cell order.
+    #[inline]
+    pub fn of(&self, i: usize) -> &[Pair<D>] {
+        &self.pairs[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Number of particles the list was built for.
+    pub fn len(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+
+    /// Whether the list covers no particle.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Total number of (directed) pairs.
+    pub fn pair_count(&self) -> usize {
+        self.pairs.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::WendlandC2;
+    use crate::random::SplitMix64;
+
+    fn brute_force<const D: usize>(
+        x: &[Vector<D>],
+        radius: f64,
+        p: &Periodicity<D>,
+    ) -> Vec<Vec<(u32, Vector<D>)>> {
+        (0..x.len())
+            .map(|i| {
+                let mut v: Vec<_> = (0..x.len())
+                    .filter(|&j| j != i)
+                    .map(|j| (j as u32, p.separation(&x[i], &x[j])))
+                    .filter(|(_, r)| r.norm_squared() < radius * radius)
+                    .collect();
+                v.sort_by_key(|e| e.0);
+                v
+            })
+            .collect()
+    }
+
+    fn check_against_brute_force<const D: usize>(x: &[Vector<D>], h: f64, p: &Periodicity<D>) {
+        let kernel = ScaledKernel::<WendlandC2, D>::new(h);
+        let mut grid = CellGrid::default();
+        grid.build(x, kernel.radius(), p).unwrap();
+        let mut list = NeighbourList::default();
+        list.build(&grid, x, &kernel);
+        let expected = brute_force(x, kernel.radius(), p);
+        let mut total = 0;
+        for (i, exp) in expected.iter().enumerate() {
+            let mut got: Vec<_> = list.of(i).iter().map(|q| (q.j, q.r_ij)).collect();
+            got.sort_by_key(|e| e.0);
+            assert_eq!(got.len(), exp.len(), "particle {i}: neighbour count");
+            for (g, e) in got.iter().zip(exp) {
+                assert_eq!(g.0, e.0, "particle {i}: neighbour set");
+                assert!(
+                    (g.1 - e.1).norm() < 1e-12,
+                    "particle {i}: separation {} vs {}",
+                    g.1,
+                    e.1
+                );
+            }
+            total += exp.len();
+        }
+        assert!(total > 0, "the test set must have pairs");
+    }
+
+    fn random_points<const D: usize>(n: usize, extent: f64, seed: u64) -> Vec<Vector<D>> {
+        let mut rng = SplitMix64::new(seed);
+        (0..n)
+            .map(|_| Vector::<D>::from_fn(|_, _| rng.uniform() * extent))
+            .collect()
+    }
+
+    #[test]
+    fn matches_brute_force_on_random_points() {
+        let x = random_points::<2>(800, 1.0, 1);
+        check_against_brute_force(&x, 0.03, &Periodicity::none());
+        let x3 = random_points::<3>(600, 1.0, 2);
+        check_against_brute_force(&x3, 0.06, &Periodicity::none());
+    }
+
+    #[test]
+    fn matches_brute_force_on_clustered_points() {
+        let mut rng = SplitMix64::new(3);
+        let centres = random_points::<2>(5, 1.0, 4);
+        let x: Vec<Vector<2>> = (0..1000)
+            .map(|k| {
+                let c = centres[k % 5];
+                c + Vector::<2>::new(rng.normal(), rng.normal()) * 0.01
+            })
+            .collect();
+        check_against_brute_force(&x, 0.01, &Periodicity::none());
+    }
+
+    #[test]
+    fn matches_brute_force_with_periodic_axes() {
+        let x = random_points::<2>(900, 1.0, 5);
+        let all = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(1.0));
+        check_against_brute_force(&x, 0.04, &all);
+        let mut one = all;
+        one.periodic = [true, false];
+        check_against_brute_force(&x, 0.04, &one);
+        // Exactly three cells across the period: every image visited once.
+        check_against_brute_force(&x, 0.16, &all);
+        let x3 = random_points::<3>(700, 1.0, 6);
+        let all3 = Periodicity::all(Vector::<3>::zeros(), Vector::<3>::repeat(1.0));
+        check_against_brute_force(&x3, 0.07, &all3);
+    }
+
+    #[test]
+    fn order_sorts_particles_by_cell() {
+        let x = random_points::<2>(500, 1.0, 7);
+        let mut grid = CellGrid::default();
+        grid.build(&x, 0.1, &Periodicity::none()).unwrap();
+        let cells: Vec<u32> = grid.order().iter().map(|&i| grid.cell_of[i as usize]).collect();
+        assert!(cells.windows(2).all(|w| w[0] <= w[1]));
+        let mut seen: Vec<u32> = grid.order().to_vec();
+        seen.sort();
+        assert_eq!(seen, (0..500).collect::<Vec<u32>>());
+    }
+
+    #[test]
+    fn short_period_and_runaway_particles_are_reported() {
+        let x = random_points::<2>(100, 1.0, 8);
+        let p = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(1.0));
+        let err = CellGrid::default().build(&x, 0.4, &p).unwrap_err();
+        assert!(matches!(err, GridError::PeriodTooShort { axis: 0, .. }));
+        let mut far = x.clone();
+        far[3] = Vector::<2>::new(1e9, 0.0);
+        let err = CellGrid::default()
+            .build(&far, 0.01, &Periodicity::none())
+            .unwrap_err();
+        assert!(matches!(err, GridError::TooManyCells { .. }));
+        far[3] = Vector::<2>::new(f64::NAN, 0.0);
+        let err = CellGrid::default()
+            .build(&far, 0.01, &Periodicity::none())
+            .unwrap_err();
+        assert_eq!(err, GridError::NonFinitePosition { index: 3 });
+    }
+
+    #[test]
+    fn wrap_maps_into_the_period() {
+        let p = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(2.0));
+        let mut x = Vector::<2>::new(-0.5, 4.25);
+        p.wrap(&mut x);
+        assert!((x - Vector::<2>::new(1.5, 0.25)).norm() < 1e-15);
+    }
+}

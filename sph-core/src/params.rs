@@ -1,0 +1,386 @@
+//! The numerical parameters of a run, with documented defaults.
+//!
+//! Every run writes the [`Parameters`] it used (they serialize to JSON), so a
+//! result can always be traced to its numerics. The four physical inputs that
+//! have no sensible default (Δx, c0, the reference velocity and μ) are
+//! required; everything else defaults to the paper's or the δ⁺-SPH choice.
+
+use crate::kernel::KernelChoice;
+use crate::math::Vector;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// The time integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+pub enum IntegratorChoice {
+    /// Kick–drift–kick leapfrog: one rate evaluation per step.
+    #[default]
+    Leapfrog,
+    /// Classical fourth-order Runge–Kutta: four rate evaluations per step, the
+    /// integrator of the δ⁺-SPH paper (Sun et al. 2017).
+    RungeKutta4,
+}
+
+impl IntegratorChoice {
+    /// The default Courant number of Eq. 5 (Δt_c = CFL·h/c0) for this
+    /// integrator, found by the stability search of `sph-validate cfl`
+    /// (largest stable value on the Taylor–Green vortex and a lattice at rest,
+    /// with a margin of about 25 %; README, "Time step").
+    pub fn default_cfl(self) -> f64 {
+        match self {
+            IntegratorChoice::Leapfrog => 0.4,
+            IntegratorChoice::RungeKutta4 => 1.5,
+        }
+    }
+
+    /// Rate evaluations per step.
+    pub fn evaluations_per_step(self) -> usize {
+        match self {
+            IntegratorChoice::Leapfrog => 1,
+            IntegratorChoice::RungeKutta4 => 4,
+        }
+    }
+}
+
+/// Particle shifting (paper Eq. 6–8, after Sun et al. 2017).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShiftingParameters {
+    /// Whether particles are shifted at all. Default `true`: without shifting,
+    /// negative pressures cause the tensile instability the paper removes.
+    pub enabled: bool,
+    /// Largest shift |δr|/Δx (Eq. 8). Default 0.05, the paper's limit.
+    pub max_displacement: f64,
+}
+
+impl Default for ShiftingParameters {
+    fn default() -> Self {
+        Self {
+            enabled: true,
+            max_displacement: 0.05,
+        }
+    }
+}
+
+/// Free-surface detection (Marrone et al. 2010), needed where the fluid has a
+/// free surface: shifting there is tangential only.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FreeSurfaceParameters {
+    /// λ at or below which a particle is on the surface. Default 0.2 (Marrone et al. 2010).
+    pub surface_threshold: f64,
+    /// λ at or below which the scan-region test decides. Default 0.75 (Marrone et al. 2010).
+    pub scan_threshold: f64,
+}
+
+impl Default for FreeSurfaceParameters {
+    fn default() -> Self {
+        Self {
+            surface_threshold: 0.2,
+            scan_threshold: 0.75,
+        }
+    }
+}
+
+/// Everything the δ⁺-SPH scheme needs to know, in SI units.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Parameters<const D: usize> {
+    /// Initial particle spacing Δx (m). Required.
+    pub particle_spacing: f64,
+    /// Artificial sound speed c0 (m/s) of the equation of state (Eq. 3). Required;
+    /// Eq. 4 asks for c0 ≥ 10 × `reference_velocity`.
+    pub sound_speed: f64,
+    /// The velocity scale of Eq. 4, max(U_max, √(p_max/ρ0)) (m/s). Required; it
+    /// sets the Mach number Ma = U/c0 of the shifting law (Eq. 6).
+    pub reference_velocity: f64,
+    /// Dynamic viscosity μ (Pa·s). Required; 0 for an inviscid run.
+    pub dynamic_viscosity: f64,
+    /// Smoothing kernel. Default Wendland C2, the kernel of δ⁺-SPH.
+    #[serde(default)]
+    pub kernel: KernelChoice,
+    /// h/Δx. Default 2.0: on the Taylor–Green vortex the Wendland C2 kernel at
+    /// h/Δx = 2 is within 1 % of the analytic decay where 1.5 is not
+    /// (see the test `taylor_green_vortex`); the cylinder case sets 1.5 as the paper does.
+    #[serde(default = "default_smoothing_ratio")]
+    pub smoothing_ratio: f64,
+    /// Reference density ρ0 (kg/m^D). Default 1000, water.
+    #[serde(default = "default_density")]
+    pub reference_density: f64,
+    /// Background pressure p_b added to the equation of state (Pa). Default 0,
+    /// the paper's equation of state.
+    #[serde(default)]
+    pub background_pressure: f64,
+    /// Body force per unit mass F (m/s²). Default zero.
+    #[serde(default = "Vector::zeros")]
+    pub body_force: Vector<D>,
+    /// δ of the density diffusion (Eq. 3). Default 0.1 (Antuono et al. 2010).
+    #[serde(default = "default_delta")]
+    pub density_diffusion: f64,
+    /// Particle shifting (Eq. 6–8).
+    #[serde(default)]
+    pub shifting: ShiftingParameters,
+    /// Free-surface detection; `None` (the default) for confined flows.
+    #[serde(default)]
+    pub free_surface: Option<FreeSurfaceParameters>,
+    /// Time integrator. Default leapfrog, as in the paper.
+    #[serde(default)]
+    pub integrator: IntegratorChoice,
+    /// Courant number of Eq. 5; `None` (the default) takes the integrator's
+    /// stable default ([`IntegratorChoice::default_cfl`]).
+    #[serde(default)]
+    pub cfl: Option<f64>,
+    /// |det| of the renormalization sum below which L_i falls back to the
+    /// identity. Default 0.1: a particle with fewer than about a third of its
+    /// neighbours (a corner, a splash) would otherwise get its gradients
+    /// amplified tenfold by L_i.
+    #[serde(default = "default_min_determinant")]
+    pub min_renormalisation_determinant: f64,
+}
+
+fn default_smoothing_ratio() -> f64 {
+    2.0
+}
+fn default_density() -> f64 {
+    1000.0
+}
+fn default_delta() -> f64 {
+    0.1
+}
+fn default_min_determinant() -> f64 {
+    0.1
+}
+
+/// A parameter outside its allowed range, named as in the parameter file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParameterError {
+    /// The field, as spelled in the parameter file.
+    pub field: &'static str,
+    /// The value given.
+    pub value: String,
+    /// What is allowed, and why.
+    pub allowed: String,
+}
+
+impl fmt::Display for ParameterError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "parameter `{}` = {}: {}", self.field, self.value, self.allowed)
+    }
+}
+
+impl std::error::Error for ParameterError {}
+
+impl<const D: usize> Parameters<D> {
+    /// Parameters with the four required inputs and every default.
+    pub fn new(
+        particle_spacing: f64,
+        sound_speed: f64,
+        reference_velocity: f64,
+        dynamic_viscosity: f64,
+    ) -> Self {
+        Self {
+            particle_spacing,
+            sound_speed,
+            reference_velocity,
+            dynamic_viscosity,
+            kernel: KernelChoice::default(),
+            smoothing_ratio: default_smoothing_ratio(),
+            reference_density: default_density(),
+            background_pressure: 0.0,
+            body_force: Vector::zeros(),
+            density_diffusion: default_delta(),
+            shifting: ShiftingParameters::default(),
+            free_surface: None,
+            integrator: IntegratorChoice::default(),
+            cfl: None,
+            min_renormalisation_determinant: default_min_determinant(),
+        }
+    }
+
+    /// Smoothing length h = (h/Δx)·Δx.
+    pub fn smoothing_length(&self) -> f64 {
+        self.smoothing_ratio * self.particle_spacing
+    }
+
+    /// Kernel support R = κh.
+    pub fn support_radius(&self) -> f64 {
+        self.kernel.support() * self.smoothing_length()
+    }
+
+    /// Mach number Ma = U/c0.
+    pub fn mach_number(&self) -> f64 {
+        self.reference_velocity / self.sound_speed
+    }
+
+    /// Kinematic viscosity ν = μ/ρ0.
+    pub fn kinematic_viscosity(&self) -> f64 {
+        self.dynamic_viscosity / self.reference_density
+    }
+
+    /// The Courant number in force.
+    pub fn courant_number(&self) -> f64 {
+        self.cfl.unwrap_or_else(|| self.integrator.default_cfl())
+    }
+
+    /// Checks every field against its allowed range.
+    pub fn validate(&self) -> Result<(), ParameterError> {
+        positive("particle_spacing", self.particle_spacing)?;
+        positive("sound_speed", self.sound_speed)?;
+        positive("reference_velocity", self.reference_velocity)?;
+        positive("reference_density", self.reference_density)?;
+        if !(self.dynamic_viscosity >= 0.0 && self.dynamic_viscosity.is_finite()) {
+            return Err(err(
+                "dynamic_viscosity",
+                self.dynamic_viscosity,
+                "must be finite and ≥ 0",
+            ));
+        }
+        let (lo, hi) = self.kernel.sensible_smoothing_ratio();
+        if !(lo..=hi).contains(&self.smoothing_ratio) {
+            return Err(err(
+                "smoothing_ratio",
+                self.smoothing_ratio,
+                &format!("must lie in [{lo}, {hi}] for the {:?} kernel", self.kernel),
+            ));
+        }
+        // Eq. 4 with the usual rounding slack of a hand-typed c0 = 10 U.
+        if self.mach_number() > 0.1 * (1.0 + 1e-9) {
+            return Err(err(
+                "sound_speed",
+                self.sound_speed,
+                &format!(
+                    "must be at least 10 × reference_velocity = {} so that Ma ≤ 0.1 (Eq. 4)",
+                    10.0 * self.reference_velocity
+                ),
+            ));
+        }
+        if !(0.0..=1.0).contains(&self.density_diffusion) {
+            return Err(err(
+                "density_diffusion",
+                self.density_diffusion,
+                "must lie in [0, 1]",
+            ));
+        }
+        if !(self.background_pressure >= 0.0 && self.background_pressure.is_finite()) {
+            return Err(err(
+                "background_pressure",
+                self.background_pressure,
+                "must be finite and ≥ 0",
+            ));
+        }
+        if !self.body_force.iter().all(|f| f.is_finite()) {
+            return Err(ParameterError {
+                field: "body_force",
+                value: format!("{:?}", self.body_force.as_slice()),
+                allowed: "every component must be finite".into(),
+            });
+        }
+        let s = self.shifting.max_displacement;
+        if !(s > 0.0 && s <= 0.5) {
+            return Err(err(
+                "shifting.max_displacement",
+                s,
+                "must lie in (0, 0.5] (fraction of Δx; Eq. 8 uses 0.05)",
+            ));
+        }
+        if let Some(fs) = self.free_surface {
+            if !(0.0 < fs.surface_threshold
+                && fs.surface_threshold < fs.scan_threshold
+                && fs.scan_threshold < 1.0)
+            {
+                return Err(ParameterError {
+                    field: "free_surface",
+                    value: format!(
+                        "{{surface_threshold: {}, scan_threshold: {}}}",
+                        fs.surface_threshold, fs.scan_threshold
+                    ),
+                    allowed: "needs 0 < surface_threshold < scan_threshold < 1".into(),
+                });
+            }
+        }
+        if let Some(cfl) = self.cfl {
+            if !(cfl > 0.0 && cfl <= 3.0) {
+                return Err(err("cfl", cfl, "must lie in (0, 3]"));
+            }
+        }
+        let m = self.min_renormalisation_determinant;
+        if !(0.0..1.0).contains(&m) {
+            return Err(err("min_renormalisation_determinant", m, "must lie in [0, 1)"));
+        }
+        Ok(())
+    }
+}
+
+fn err(field: &'static str, value: f64, allowed: &str) -> ParameterError {
+    ParameterError {
+        field,
+        value: format!("{value}"),
+        allowed: allowed.to_string(),
+    }
+}
+
+fn positive(field: &'static str, value: f64) -> Result<(), ParameterError> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(err(field, value, "must be finite and > 0"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn valid() -> Parameters<2> {
+        Parameters::new(0.01, 10.0, 1.0, 0.01)
+    }
+
+    #[test]
+    fn defaults_are_valid_and_round_trip_through_json() {
+        let p = valid();
+        p.validate().unwrap();
+        let json = serde_json::to_string_pretty(&p).unwrap();
+        let back: Parameters<2> = serde_json::from_str(&json).unwrap();
+        assert_eq!(p, back);
+    }
+
+    #[test]
+    fn missing_optional_fields_take_their_defaults() {
+        let p: Parameters<2> = serde_json::from_str(
+            r#"{"particle_spacing": 0.01, "sound_speed": 10, "reference_velocity": 1, "dynamic_viscosity": 0.01}"#,
+        )
+        .unwrap();
+        assert_eq!(p, valid());
+    }
+
+    #[test]
+    fn unknown_fields_are_rejected() {
+        let e = serde_json::from_str::<Parameters<2>>(
+            r#"{"particle_spacing": 0.01, "sound_speed": 10, "reference_velocity": 1, "dynamic_viscosity": 0.01, "cfl_number": 1}"#,
+        )
+        .unwrap_err();
+        assert!(e.to_string().contains("cfl_number"), "{e}");
+    }
+
+    #[test]
+    fn each_bad_value_names_its_field() {
+        type Spoil = fn(&mut Parameters<2>);
+        let cases: [(Spoil, &str); 8] = [
+            (|p| p.particle_spacing = -1.0, "particle_spacing"),
+            (|p| p.sound_speed = 5.0, "sound_speed"),
+            (|p| p.smoothing_ratio = 0.5, "smoothing_ratio"),
+            (|p| p.density_diffusion = 2.0, "density_diffusion"),
+            (|p| p.cfl = Some(0.0), "cfl"),
+            (|p| p.body_force[1] = f64::NAN, "body_force"),
+            (|p| p.shifting.max_displacement = 0.0, "shifting.max_displacement"),
+            (|p| p.dynamic_viscosity = -1.0, "dynamic_viscosity"),
+        ];
+        for (spoil, field) in cases {
+            let mut p = valid();
+            spoil(&mut p);
+            let e = p.validate().unwrap_err();
+            assert_eq!(e.field, field);
+            assert!(e.to_string().contains(field));
+        }
+    }
+}

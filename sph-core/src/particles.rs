@@ -1,0 +1,271 @@
+//! Particles as a typed structure of arrays.
+//!
+//! One `Vec` per field keeps every pass reading only what it needs, contiguously.
+//! Fields that are recomputed from the state at every rate evaluation
+//! (renormalization matrices, rates, shifting vectors) live elsewhere
+//! ([`crate::fields::DerivedFields`]); what is here is the state that a
+//! checkpoint must hold.
+//!
+//! Every operation that moves particles ([`Particles::permute`],
+//! [`Particles::swap_remove`], [`Particles::push`]) destructures the struct
+//! without `..`, so that a field added later and forgotten there is a compile
+//! error, not a silently scrambled array.
+
+use crate::math::Vector;
+use serde::{Deserialize, Serialize};
+
+/// The role of a particle (paper Fig. 1: fluid, wall, inflow and outflow sets).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum ParticleKind {
+    /// Evolved by the δ⁺-SPH equations, shifted.
+    Fluid,
+    /// Fixed or moving boundary particle: never integrated by the core, its
+    /// pressure, density and velocity are set by a boundary hook before the rates.
+    Wall,
+    /// Inflow buffer particle (paper §3): evolved or prescribed by its boundary.
+    Inflow,
+    /// Outflow buffer particle (paper §3): evolved like fluid until deleted.
+    Outflow,
+}
+
+impl ParticleKind {
+    /// Whether the integrator advances this particle with its rates
+    /// (everything but walls, whose motion is prescribed by their boundary).
+    #[inline]
+    pub fn is_integrated(self) -> bool {
+        !matches!(self, ParticleKind::Wall)
+    }
+
+    /// Whether particle shifting (paper Eq. 6) moves this particle.
+    ///
+    /// Only fluid particles are shifted by the core; buffer particles take part
+    /// as neighbours, and an open boundary may shift them along its threshold
+    /// in its own hook.
+    #[inline]
+    pub fn is_shifted(self) -> bool {
+        matches!(self, ParticleKind::Fluid)
+    }
+}
+
+/// The state of one particle, used to add particles.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Particle<const D: usize> {
+    /// Position r (m).
+    pub position: Vector<D>,
+    /// Velocity u (m/s).
+    pub velocity: Vector<D>,
+    /// Density ρ (kg/m^D).
+    pub density: f64,
+    /// Pressure p (Pa), consistent with the density through the equation of state.
+    pub pressure: f64,
+    /// Mass m (kg), constant over the particle's life.
+    pub mass: f64,
+    /// Role of the particle.
+    pub kind: ParticleKind,
+}
+
+/// All particles, one array per field, all of the same length.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct Particles<const D: usize> {
+    /// Positions r_i.
+    pub position: Vec<Vector<D>>,
+    /// Velocities u_i.
+    pub velocity: Vec<Vector<D>>,
+    /// Densities ρ_i.
+    pub density: Vec<f64>,
+    /// Pressures p_i.
+    pub pressure: Vec<f64>,
+    /// Masses m_i.
+    pub mass: Vec<f64>,
+    /// Roles.
+    pub kind: Vec<ParticleKind>,
+    /// Stable identifiers: unchanged by sorting and removal, never reused.
+    pub id: Vec<u64>,
+    next_id: u64,
+}
+
+impl<const D: usize> Particles<D> {
+    /// An empty set.
+    pub fn new() -> Self {
+        Self {
+            position: Vec::new(),
+            velocity: Vec::new(),
+            density: Vec::new(),
+            pressure: Vec::new(),
+            mass: Vec::new(),
+            kind: Vec::new(),
+            id: Vec::new(),
+            next_id: 0,
+        }
+    }
+
+    /// Number of particles.
+    #[inline]
+    pub fn len(&self) -> usize {
+        self.position.len()
+    }
+
+    /// Whether there are no particles.
+    #[inline]
+    pub fn is_empty(&self) -> bool {
+        self.position.is_empty()
+    }
+
+    /// Appends a particle and returns its new stable id.
+    pub fn push(&mut self, p: Particle<D>) -> u64 {
+        let Self {
+            position,
+            velocity,
+            density,
+            pressure,
+            mass,
+            kind,
+            id,
+            next_id,
+        } = self;
+        position.push(p.position);
+        velocity.push(p.velocity);
+        density.push(p.density);
+        pressure.push(p.pressure);
+        mass.push(p.mass);
+        kind.push(p.kind);
+        id.push(*next_id);
+        *next_id += 1;
+        *next_id - 1
+    }
+
+    /// The state of particle `i`.
+    pub fn get(&self, i: usize) -> Particle<D> {
+        Particle {
+            position: self.position[i],
+            velocity: self.velocity[i],
+            density: self.density[i],
+            pressure: self.pressure[i],
+            mass: self.mass[i],
+            kind: self.kind[i],
+        }
+    }
+
+    /// Removes particle `i` in O(1) by moving the last particle into its slot.
+    pub fn swap_remove(&mut self, i: usize) {
+        let Self {
+            position,
+            velocity,
+            density,
+            pressure,
+            mass,
+            kind,
+            id,
+            next_id: _,
+        } = self;
+        position.swap_remove(i);
+        velocity.swap_remove(i);
+        density.swap_remove(i);
+        pressure.swap_remove(i);
+        mass.swap_remove(i);
+        kind.swap_remove(i);
+        id.swap_remove(i);
+    }
+
+    /// Reorders every field so that new slot `k` holds old particle `order[k]`.
+    ///
+    /// `order` must be a permutation of `0..len`. `scratch` is reused between
+    /// calls so that the per-step re-sort by cell allocates nothing.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut PermutationScratch<D>) {
+        assert_eq!(order.len(), self.len(), "permutation of the wrong length");
+        let Self {
+            position,
+            velocity,
+            density,
+            pressure,
+            mass,
+            kind,
+            id,
+            next_id: _,
+        } = self;
+        gather(position, &mut scratch.vectors, order);
+        gather(velocity, &mut scratch.vectors, order);
+        gather(density, &mut scratch.scalars, order);
+        gather(pressure, &mut scratch.scalars, order);
+        gather(mass, &mut scratch.scalars, order);
+        gather(kind, &mut scratch.kinds, order);
+        gather(id, &mut scratch.ids, order);
+    }
+
+    /// Number of particles of the given kind.
+    pub fn count(&self, kind: ParticleKind) -> usize {
+        self.kind.iter().filter(|&&k| k == kind).count()
+    }
+}
+
+/// Reusable buffers for [`Particles::permute`].
+#[derive(Debug, Default)]
+pub struct PermutationScratch<const D: usize> {
+    vectors: Vec<Vector<D>>,
+    scalars: Vec<f64>,
+    kinds: Vec<ParticleKind>,
+    ids: Vec<u64>,
+}
+
+fn gather<T: Copy>(field: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32]) {
+    spare.clear();
+    spare.extend(order.iter().map(|&k| field[k as usize]));
+    std::mem::swap(field, spare);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A particle whose every field is a distinct function of `k`, so that a
+    /// scrambled field is detected whatever the permutation.
+    fn tagged(k: usize) -> Particle<2> {
+        let x = k as f64;
+        Particle {
+            position: Vector::<2>::new(x, -x),
+            velocity: Vector::<2>::new(2.0 * x, 3.0 * x),
+            density: 1000.0 + x,
+            pressure: 5.0 * x,
+            mass: 7.0 + x,
+            kind: [
+                ParticleKind::Fluid,
+                ParticleKind::Wall,
+                ParticleKind::Inflow,
+                ParticleKind::Outflow,
+            ][k % 4],
+        }
+    }
+
+    fn assert_consistent(p: &Particles<2>) {
+        for i in 0..p.len() {
+            assert_eq!(p.get(i), tagged(p.id[i] as usize), "slot {i} holds mixed fields");
+        }
+    }
+
+    #[test]
+    fn permute_moves_every_field_together() {
+        let mut p = Particles::<2>::new();
+        for k in 0..17 {
+            p.push(tagged(k));
+        }
+        let order: Vec<u32> = (0..17u32).map(|k| (k * 5) % 17).collect();
+        p.permute(&order, &mut PermutationScratch::default());
+        assert_consistent(&p);
+        assert_eq!(p.id[1], 5);
+    }
+
+    #[test]
+    fn swap_remove_moves_every_field_together_and_ids_are_not_reused() {
+        let mut p = Particles::<2>::new();
+        for k in 0..6 {
+            p.push(tagged(k));
+        }
+        p.swap_remove(1);
+        p.swap_remove(0);
+        assert_eq!(p.len(), 4);
+        assert_consistent(&p);
+        let new_id = p.push(tagged(6));
+        assert_eq!(new_id, 6);
+        assert_consistent(&p);
+    }
+}

@@ -1,0 +1,714 @@
+//! A δ⁺-SPH run: the particle state, its derived fields, the boundaries, and
+//! the time integrators (leapfrog and RK4) that advance it.
+//!
+//! One rate evaluation ([`Simulation::evaluate`]) is: equation of state →
+//! (optionally) sort by cell → pair list → `before_rates` hooks →
+//! renormalization → free-surface detection (only with a free surface) →
+//! rates and shifting sums. A step adds the integrator's kicks and drifts,
+//! then `after_drift` hooks → shifting with its Taylor correction →
+//! `after_shifting` hooks.
+
+use crate::eos::EquationOfState;
+use crate::free_surface::{classify_free_surface, SurfaceClass};
+use crate::hooks::{Boundary, HookContext};
+use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
+use crate::math::Vector;
+use crate::neighbours::{CellGrid, GridError, NeighbourList, Periodicity};
+use crate::params::{IntegratorChoice, ParameterError, Parameters};
+use crate::particles::{Particles, PermutationScratch};
+use crate::rates::{evaluate_rates, RateConstants, Rates};
+use crate::renormalisation::{renormalise, Renormalised};
+use crate::shifting_delta_plus::{shift_displacement, taylor_correction, ShiftSums};
+use crate::timers::{Phase, PhaseTimers};
+use rayon::prelude::*;
+use std::fmt;
+use std::time::Instant;
+
+/// Why a run cannot start.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SetupError {
+    /// A parameter is out of range.
+    Parameter(ParameterError),
+    /// Only 2 and 3 dimensions are supported.
+    Dimension(usize),
+    /// The particle set is empty.
+    NoParticles,
+    /// A particle field is NaN or infinite, or a mass or density is not positive.
+    BadParticle {
+        /// Stable id of the particle.
+        id: u64,
+        /// The field.
+        field: &'static str,
+    },
+}
+
+impl fmt::Display for SetupError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SetupError::Parameter(e) => e.fmt(f),
+            SetupError::Dimension(d) => write!(f, "{d} dimensions requested; 2 and 3 are supported"),
+            SetupError::NoParticles => write!(f, "the scene has no particles"),
+            SetupError::BadParticle { id, field } => {
+                write!(
+                    f,
+                    "particle {id}: `{field}` is not finite (or not positive for mass and density)"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for SetupError {}
+
+/// Why a step failed. The state is left as it was when the failure was found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum StepError {
+    /// The neighbour grid could not be built.
+    Grid {
+        /// The step that failed.
+        step: u64,
+        /// Why.
+        error: GridError,
+        /// Stable id of the offending particle, where one is to blame.
+        id: Option<u64>,
+    },
+    /// A quantity became NaN or infinite.
+    NonFinite {
+        /// The step that failed.
+        step: u64,
+        /// Stable id of the first particle found with it.
+        id: u64,
+        /// The quantity.
+        quantity: &'static str,
+    },
+}
+
+impl fmt::Display for StepError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StepError::Grid { step, error, id } => match id {
+                Some(id) => write!(f, "step {step}: particle {id}: {error}"),
+                None => write!(f, "step {step}: {error}"),
+            },
+            StepError::NonFinite { step, id, quantity } => {
+                write!(
+                    f,
+                    "step {step}: particle {id}: {quantity} is not finite (the run went unstable)"
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for StepError {}
+
+/// What one step did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepReport {
+    /// Steps completed, including this one.
+    pub step: u64,
+    /// Simulated time after the step (s).
+    pub time: f64,
+    /// The time step taken (s).
+    pub dt: f64,
+    /// Particles after the step.
+    pub particles: usize,
+    /// Particles whose renormalization matrix fell back to the identity at the
+    /// last rate evaluation.
+    pub renormalisation_fallbacks: usize,
+}
+
+/// A δ⁺-SPH run.
+pub struct Simulation<const D: usize> {
+    particles: Particles<D>,
+    parameters: Parameters<D>,
+    periodicity: Periodicity<D>,
+    eos: EquationOfState,
+    boundaries: Vec<Box<dyn Boundary<D>>>,
+    time: f64,
+    step: u64,
+    grid: CellGrid<D>,
+    neighbours: NeighbourList<D>,
+    permutation: PermutationScratch<D>,
+    renormalised: Vec<Renormalised<D>>,
+    surface: Vec<SurfaceClass>,
+    rates: Vec<Rates<D>>,
+    shift_sums: Vec<ShiftSums<D>>,
+    renormalisation_fallbacks: usize,
+    /// Whether `rates` and `shift_sums` belong to the current state (leapfrog reuses them).
+    rates_current: bool,
+    rk4: Rk4Stages<D>,
+    timers: PhaseTimers,
+}
+
+/// RK4 storage: the state y0 at the start of the step, the rates k of the
+/// last stage, and the weighted sum k1 + 2k2 + 2k3 + k4.
+#[derive(Default)]
+struct Rk4Stages<const D: usize> {
+    position: Vec<Vector<D>>,
+    velocity: Vec<Vector<D>>,
+    density: Vec<f64>,
+    stage_velocity: Vec<Vector<D>>,
+    stage_acceleration: Vec<Vector<D>>,
+    stage_density_rate: Vec<f64>,
+    sum_velocity: Vec<Vector<D>>,
+    sum_acceleration: Vec<Vector<D>>,
+    sum_density_rate: Vec<f64>,
+}
+
+impl<const D: usize> Simulation<D> {
+    /// A run of `particles` with `parameters` on a domain with `periodicity`.
+    ///
+    /// Positions are wrapped into the periodic box, and every pressure is set
+    /// from its density by the equation of state.
+    pub fn new(
+        mut particles: Particles<D>,
+        parameters: Parameters<D>,
+        periodicity: Periodicity<D>,
+    ) -> Result<Self, SetupError> {
+        if !(2..=3).contains(&D) {
+            return Err(SetupError::Dimension(D));
+        }
+        parameters.validate().map_err(SetupError::Parameter)?;
+        if particles.is_empty() {
+            return Err(SetupError::NoParticles);
+        }
+        check_particles(&particles)?;
+        let eos = EquationOfState {
+            sound_speed: parameters.sound_speed,
+            reference_density: parameters.reference_density,
+            background_pressure: parameters.background_pressure,
+        };
+        for i in 0..particles.len() {
+            periodicity.wrap(&mut particles.position[i]);
+            particles.pressure[i] = eos.pressure(particles.density[i]);
+        }
+        Ok(Self {
+            particles,
+            parameters,
+            periodicity,
+            eos,
+            boundaries: Vec::new(),
+            time: 0.0,
+            step: 0,
+            grid: CellGrid::default(),
+            neighbours: NeighbourList::default(),
+            permutation: PermutationScratch::default(),
+            renormalised: Vec::new(),
+            surface: Vec::new(),
+            rates: Vec::new(),
+            shift_sums: Vec::new(),
+            renormalisation_fallbacks: 0,
+            rates_current: false,
+            rk4: Rk4Stages::default(),
+            timers: PhaseTimers::default(),
+        })
+    }
+
+    /// Adds a boundary; boundaries are called in the order they were added.
+    pub fn add_boundary(&mut self, boundary: Box<dyn Boundary<D>>) {
+        self.boundaries.push(boundary);
+        self.rates_current = false;
+    }
+
+    /// The particles (in cell order, which changes every step).
+    pub fn particles(&self) -> &Particles<D> {
+        &self.particles
+    }
+
+    /// Mutable access to the particles; the next step re-evaluates the rates.
+    pub fn particles_mut(&mut self) -> &mut Particles<D> {
+        self.rates_current = false;
+        &mut self.particles
+    }
+
+    /// The parameters of the run.
+    pub fn parameters(&self) -> &Parameters<D> {
+        &self.parameters
+    }
+
+    /// The equation of state in force.
+    pub fn eos(&self) -> EquationOfState {
+        self.eos
+    }
+
+    /// The periodic axes.
+    pub fn periodicity(&self) -> &Periodicity<D> {
+        &self.periodicity
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Completed steps.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Time spent per phase so far.
+    pub fn timers(&self) -> &PhaseTimers {
+        &self.timers
+    }
+
+    /// The rates of the last evaluation, by slot.
+    pub fn rates(&self) -> &[Rates<D>] {
+        &self.rates
+    }
+
+    /// The free-surface class of each particle at the last evaluation (empty
+    /// without free-surface detection).
+    pub fn surface_classes(&self) -> &[SurfaceClass] {
+        &self.surface
+    }
+
+    /// Advances the run by one time step of the chosen integrator.
+    pub fn step(&mut self) -> Result<StepReport, StepError> {
+        let dt = match self.parameters.integrator {
+            IntegratorChoice::Leapfrog => self.step_leapfrog()?,
+            IntegratorChoice::RungeKutta4 => self.step_rk4()?,
+        };
+        self.step += 1;
+        self.check_finite()?;
+        Ok(StepReport {
+            step: self.step,
+            time: self.time,
+            dt,
+            particles: self.particles.len(),
+            renormalisation_fallbacks: self.renormalisation_fallbacks,
+        })
+    }
+
+    /// Kick–drift–kick leapfrog:
+    /// u^{n+½} = u^n + ½Δt a^n, ρ^{n+½} = ρ^n + ½Δt Dρ^n, r^{n+1} = r^n + Δt u^{n+½},
+    /// then (a, Dρ)^{n+1} at (r^{n+1}, u^{n+½}, ρ^{n+½}) and the second half kick.
+    /// One rate evaluation per step: the one closing a step opens the next.
+    fn step_leapfrog(&mut self) -> Result<f64, StepError> {
+        if !self.rates_current {
+            self.evaluate(true, true)?;
+        }
+        let start = Instant::now();
+        let dt = self.time_step();
+        self.timers.record(Phase::Integration, start);
+        self.kick(0.5 * dt);
+        self.drift(dt);
+        self.time += dt;
+        self.finish_step(dt);
+        self.evaluate(true, true)?;
+        self.kick(0.5 * dt);
+        self.apply_equation_of_state();
+        Ok(dt)
+    }
+
+    /// Classical RK4 on (r, u, ρ). Shifting is applied once per step, with
+    /// the shifting sums of the first stage (the start of the step) and the
+    /// renormalization of the last.
+    fn step_rk4(&mut self) -> Result<f64, StepError> {
+        self.evaluate(true, true)?;
+        let dt = self.time_step();
+        let mut rk = std::mem::take(&mut self.rk4);
+        self.timers
+            .time(Phase::Integration, || rk.start(&self.particles, &self.rates));
+        let t0 = self.time;
+        for (stage_dt, weight) in [(0.5 * dt, 2.0), (0.5 * dt, 2.0), (dt, 1.0)] {
+            self.timers.time(Phase::Integration, || {
+                rk.advance_from_start(&mut self.particles, &self.periodicity, stage_dt);
+            });
+            self.time = t0 + stage_dt;
+            self.evaluate(false, false)?;
+            self.timers.time(Phase::Integration, || {
+                rk.accumulate(&self.particles, &self.rates, weight)
+            });
+        }
+        self.timers.time(Phase::Integration, || {
+            rk.finish(&mut self.particles, &self.periodicity, dt)
+        });
+        self.rk4 = rk;
+        self.time = t0 + dt;
+        self.apply_equation_of_state();
+        self.finish_step(dt);
+        self.rates_current = false;
+        Ok(dt)
+    }
+
+    /// The `after_drift` hooks, shifting, and the `after_shifting` hooks.
+    fn finish_step(&mut self, dt: f64) {
+        let count = self.particles.len();
+        self.call_hooks(|b, p, ctx| b.after_drift(p, ctx));
+        assert_eq!(
+            self.particles.len(),
+            count,
+            "a boundary added or removed particles in after_drift; do it in after_shifting"
+        );
+        if self.parameters.shifting.enabled {
+            let start = Instant::now();
+            self.shift_particles(dt);
+            self.timers.record(Phase::Shifting, start);
+        }
+        self.call_hooks(|b, p, ctx| b.after_shifting(p, ctx));
+        self.rates_current = false;
+    }
+
+    fn call_hooks(&mut self, f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>)) {
+        let ctx = HookContext {
+            time: self.time,
+            step: self.step,
+            parameters: &self.parameters,
+            eos: self.eos,
+        };
+        let (boundaries, particles, timers) = (&mut self.boundaries, &mut self.particles, &mut self.timers);
+        timers.time(Phase::Boundaries, || {
+            for b in boundaries.iter_mut() {
+                f(b.as_mut(), particles, &ctx);
+            }
+        });
+    }
+
+    /// One rate evaluation at the current state (module doc). `sort` re-sorts
+    /// the particles by cell; `with_shift` also computes the shifting sums.
+    pub fn evaluate(&mut self, sort: bool, with_shift: bool) -> Result<(), StepError> {
+        self.apply_equation_of_state();
+        match self.parameters.kernel {
+            KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort)?,
+            KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort)?,
+            KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort)?,
+        }
+        let ctx = HookContext {
+            time: self.time,
+            step: self.step,
+            parameters: &self.parameters,
+            eos: self.eos,
+        };
+        let (boundaries, particles, neighbours) =
+            (&mut self.boundaries, &mut self.particles, &self.neighbours);
+        self.timers.time(Phase::Boundaries, || {
+            for b in boundaries.iter_mut() {
+                b.before_rates(particles, neighbours, &ctx);
+            }
+        });
+        self.timers.time(Phase::Renormalisation, || {
+            self.renormalisation_fallbacks = renormalise(
+                &self.particles,
+                &self.neighbours,
+                self.parameters.min_renormalisation_determinant,
+                &mut self.renormalised,
+            );
+            match self.parameters.free_surface {
+                Some(thresholds) => classify_free_surface(
+                    &self.particles,
+                    &self.neighbours,
+                    &self.renormalised,
+                    thresholds,
+                    self.parameters.smoothing_length(),
+                    &mut self.surface,
+                ),
+                None => self.surface.clear(),
+            }
+        });
+        let constants = self.rate_constants();
+        let shift = (with_shift && self.parameters.shifting.enabled).then_some(&mut self.shift_sums);
+        self.timers.time(Phase::Rates, || {
+            evaluate_rates(
+                &self.particles,
+                &self.neighbours,
+                &self.renormalised,
+                &constants,
+                &mut self.rates,
+                shift,
+            )
+        });
+        self.rates_current = true;
+        Ok(())
+    }
+
+    fn build_neighbours<K: Kernel>(&mut self, sort: bool) -> Result<(), StepError> {
+        let kernel = ScaledKernel::<K, D>::new(self.parameters.smoothing_length());
+        let step = self.step;
+        let (grid, particles, periodicity) = (&mut self.grid, &mut self.particles, &self.periodicity);
+        let (neighbours, permutation) = (&mut self.neighbours, &mut self.permutation);
+        self.timers.time(Phase::Neighbours, || {
+            grid.build(&particles.position, kernel.radius(), periodicity)
+                .map_err(|error| {
+                    let id = match error {
+                        GridError::NonFinitePosition { index } => Some(particles.id[index]),
+                        _ => None,
+                    };
+                    StepError::Grid { step, error, id }
+                })?;
+            if sort {
+                particles.permute(grid.order(), permutation);
+                grid.mark_sorted();
+            }
+            neighbours.build(grid, &particles.position, &kernel);
+            Ok(())
+        })
+    }
+
+    fn rate_constants(&self) -> RateConstants<D> {
+        let p = &self.parameters;
+        let h = p.smoothing_length();
+        let w_dx = match p.kernel {
+            KernelChoice::WendlandC2 => ScaledKernel::<WendlandC2, D>::new(h).value(p.particle_spacing),
+            KernelChoice::QuinticSpline => ScaledKernel::<QuinticSpline, D>::new(h).value(p.particle_spacing),
+            KernelChoice::CubicSpline => ScaledKernel::<CubicSpline, D>::new(h).value(p.particle_spacing),
+        };
+        RateConstants {
+            diffusion_scale: p.density_diffusion * h * p.sound_speed,
+            viscosity: p.dynamic_viscosity,
+            regularisation: 0.01 * h * h,
+            body_force: p.body_force,
+            inv_w_dx: 1.0 / w_dx,
+        }
+    }
+
+    /// Eq. 5: Δt = min(0.125 h²/ν, 0.25 √(h/|a|_max), CFL h/c0).
+    pub fn time_step(&self) -> f64 {
+        let p = &self.parameters;
+        let h = p.smoothing_length();
+        let mut dt = p.courant_number() * h / p.sound_speed;
+        let nu = p.kinematic_viscosity();
+        if nu > 0.0 {
+            dt = dt.min(0.125 * h * h / nu);
+        }
+        let a_max = self
+            .rates
+            .par_iter()
+            .map(|r| r.acceleration.norm())
+            .reduce(|| 0.0, f64::max);
+        if a_max > 0.0 {
+            dt = dt.min(0.25 * (h / a_max).sqrt());
+        }
+        dt
+    }
+
+    fn kick(&mut self, dt: f64) {
+        let (particles, rates) = (&mut self.particles, &self.rates);
+        self.timers.time(Phase::Integration, || {
+            let kind = &particles.kind;
+            particles
+                .velocity
+                .par_iter_mut()
+                .zip(particles.density.par_iter_mut())
+                .enumerate()
+                .for_each(|(i, (u, rho))| {
+                    if kind[i].is_integrated() {
+                        *u += rates[i].acceleration * dt;
+                        *rho += rates[i].density_rate * dt;
+                    }
+                });
+        });
+    }
+
+    fn drift(&mut self, dt: f64) {
+        let (particles, periodicity) = (&mut self.particles, &self.periodicity);
+        self.timers.time(Phase::Integration, || {
+            let (kind, velocity) = (&particles.kind, &particles.velocity);
+            particles.position.par_iter_mut().enumerate().for_each(|(i, x)| {
+                if kind[i].is_integrated() {
+                    *x += velocity[i] * dt;
+                    periodicity.wrap(x);
+                }
+            });
+        });
+    }
+
+    /// Eq. 6–8 with the Taylor correction of Eq. 7 (see [`crate::shifting_delta_plus`]).
+    fn shift_particles(&mut self, dt: f64) {
+        if self.shift_sums.len() != self.particles.len() {
+            return;
+        }
+        let p = &self.parameters;
+        // CFL·Ma·(2h)² with CFL = Δt c0/h: 4 U h Δt.
+        let coefficient = 4.0 * p.reference_velocity * p.smoothing_length() * dt;
+        let max_displacement = p.shifting.max_displacement * p.particle_spacing;
+        let (sums, renormalised, surface, eos, periodicity) = (
+            &self.shift_sums,
+            &self.renormalised,
+            &self.surface,
+            self.eos,
+            &self.periodicity,
+        );
+        let Particles {
+            position,
+            velocity,
+            density,
+            pressure,
+            kind,
+            ..
+        } = &mut self.particles;
+        position
+            .par_iter_mut()
+            .zip(velocity.par_iter_mut())
+            .zip(density.par_iter_mut().zip(pressure.par_iter_mut()))
+            .enumerate()
+            .for_each(|(i, ((x, u), (rho, pr)))| {
+                if !kind[i].is_shifted() {
+                    return;
+                }
+                let r = &renormalised[i];
+                let tangent = surface
+                    .get(i)
+                    .filter(|c| c.shifts_tangentially())
+                    .map(|_| &r.normal);
+                let dr = shift_displacement(&sums[i].gradient_sum, coefficient, max_displacement, tangent);
+                let (u_new, p_new) = taylor_correction(u, *pr, &sums[i], &r.matrix, &dr);
+                *x += dr;
+                periodicity.wrap(x);
+                *u = u_new;
+                *pr = p_new;
+                *rho = eos.density(p_new);
+            });
+    }
+
+    fn apply_equation_of_state(&mut self) {
+        let eos = self.eos;
+        let Particles {
+            density,
+            pressure,
+            kind,
+            ..
+        } = &mut self.particles;
+        pressure.par_iter_mut().enumerate().for_each(|(i, p)| {
+            if kind[i].is_integrated() {
+                *p = eos.pressure(density[i]);
+            }
+        });
+    }
+
+    fn check_finite(&self) -> Result<(), StepError> {
+        let p = &self.particles;
+        let bad = (0..p.len()).into_par_iter().find_first(|&i| {
+            !(p.position[i].iter().all(|v| v.is_finite())
+                && p.velocity[i].iter().all(|v| v.is_finite())
+                && p.density[i].is_finite())
+        });
+        match bad {
+            None => Ok(()),
+            Some(i) => {
+                let quantity = if !p.position[i].iter().all(|v| v.is_finite()) {
+                    "position"
+                } else if !p.velocity[i].iter().all(|v| v.is_finite()) {
+                    "velocity"
+                } else {
+                    "density"
+                };
+                Err(StepError::NonFinite {
+                    step: self.step,
+                    id: p.id[i],
+                    quantity,
+                })
+            }
+        }
+    }
+}
+
+fn check_particles<const D: usize>(p: &Particles<D>) -> Result<(), SetupError> {
+    for i in 0..p.len() {
+        let bad = |field| Err(SetupError::BadParticle { id: p.id[i], field });
+        if !p.position[i].iter().all(|v| v.is_finite()) {
+            return bad("position");
+        }
+        if !p.velocity[i].iter().all(|v| v.is_finite()) {
+            return bad("velocity");
+        }
+        if !(p.density[i] > 0.0 && p.density[i].is_finite()) {
+            return bad("density");
+        }
+        if !(p.mass[i] > 0.0 && p.mass[i].is_finite()) {
+            return bad("mass");
+        }
+    }
+    Ok(())
+}
+
+impl<const D: usize> Rk4Stages<D> {
+    /// Stores y0 and k1, and starts the weighted sum with k1 (weight 1).
+    fn start(&mut self, p: &Particles<D>, k1: &[Rates<D>]) {
+        self.position.clone_from(&p.position);
+        self.velocity.clone_from(&p.velocity);
+        self.density.clone_from(&p.density);
+        self.stage_velocity.clone_from(&p.velocity);
+        self.stage_acceleration.clear();
+        self.stage_acceleration.extend(k1.iter().map(|r| r.acceleration));
+        self.stage_density_rate.clear();
+        self.stage_density_rate.extend(k1.iter().map(|r| r.density_rate));
+        self.sum_velocity.clone_from(&self.stage_velocity);
+        self.sum_acceleration.clone_from(&self.stage_acceleration);
+        self.sum_density_rate.clone_from(&self.stage_density_rate);
+    }
+
+    /// Sets the state of the next stage, y0 + dt·k, with k the last stage's rates.
+    fn advance_from_start(&self, p: &mut Particles<D>, periodicity: &Periodicity<D>, dt: f64) {
+        self.set_state(
+            p,
+            periodicity,
+            dt,
+            &self.stage_velocity,
+            &self.stage_acceleration,
+            &self.stage_density_rate,
+        );
+    }
+
+    /// Records stage rates k (the stage velocity is the particles' current
+    /// velocity) and adds weight·k to the sum.
+    fn accumulate(&mut self, p: &Particles<D>, k: &[Rates<D>], weight: f64) {
+        self.stage_velocity.clone_from(&p.velocity);
+        self.stage_acceleration.clear();
+        self.stage_acceleration.extend(k.iter().map(|r| r.acceleration));
+        self.stage_density_rate.clear();
+        self.stage_density_rate.extend(k.iter().map(|r| r.density_rate));
+        let (su, sa, sd) = (
+            &mut self.sum_velocity,
+            &mut self.sum_acceleration,
+            &mut self.sum_density_rate,
+        );
+        su.par_iter_mut()
+            .zip(&self.stage_velocity)
+            .for_each(|(s, v)| *s += v * weight);
+        sa.par_iter_mut()
+            .zip(&self.stage_acceleration)
+            .for_each(|(s, v)| *s += v * weight);
+        sd.par_iter_mut()
+            .zip(&self.stage_density_rate)
+            .for_each(|(s, v)| *s += v * weight);
+    }
+
+    /// The end of the step: y0 + dt/6 (k1 + 2k2 + 2k3 + k4).
+    fn finish(&self, p: &mut Particles<D>, periodicity: &Periodicity<D>, dt: f64) {
+        self.set_state(
+            p,
+            periodicity,
+            dt / 6.0,
+            &self.sum_velocity,
+            &self.sum_acceleration,
+            &self.sum_density_rate,
+        );
+    }
+
+    /// y = y0 + dt·(u, a, Dρ) for every integrated particle.
+    fn set_state(
+        &self,
+        p: &mut Particles<D>,
+        periodicity: &Periodicity<D>,
+        dt: f64,
+        u: &[Vector<D>],
+        a: &[Vector<D>],
+        drho: &[f64],
+    ) {
+        let kind = &p.kind;
+        p.position
+            .par_iter_mut()
+            .zip(p.velocity.par_iter_mut())
+            .zip(p.density.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, ((x, v), rho))| {
+                if kind[i].is_integrated() {
+                    *x = self.position[i] + u[i] * dt;
+                    periodicity.wrap(x);
+                    *v = self.velocity[i] + a[i] * dt;
+                    *rho = self.density[i] + drho[i] * dt;
+                }
+            });
+    }
+}

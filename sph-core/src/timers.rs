@@ -1,0 +1,83 @@
+//! Per-phase wall-clock counters of a run, for the benchmark and the run summary.
+
+use serde::Serialize;
+use std::time::{Duration, Instant};
+
+/// The phases of a step that are timed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Cell grid, sort by cell and pair list.
+    Neighbours,
+    /// Renormalization matrices, density gradient, free-surface detection.
+    Renormalisation,
+    /// Continuity and momentum (and the shifting sums fused into that pass).
+    Rates,
+    /// Applying the shift and its Taylor correction.
+    Shifting,
+    /// Kicks, drifts and time-step selection.
+    Integration,
+    /// Every boundary hook.
+    Boundaries,
+}
+
+/// Accumulated time per [`Phase`].
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct PhaseTimers {
+    /// Time in [`Phase::Neighbours`].
+    pub neighbours: Duration,
+    /// Time in [`Phase::Renormalisation`].
+    pub renormalisation: Duration,
+    /// Time in [`Phase::Rates`].
+    pub rates: Duration,
+    /// Time in [`Phase::Shifting`].
+    pub shifting: Duration,
+    /// Time in [`Phase::Integration`].
+    pub integration: Duration,
+    /// Time in [`Phase::Boundaries`].
+    pub boundaries: Duration,
+}
+
+impl PhaseTimers {
+    /// Runs `f`, adding its duration to `phase`.
+    #[inline]
+    pub fn time<T>(&mut self, phase: Phase, f: impl FnOnce() -> T) -> T {
+        let start = Instant::now();
+        let out = f();
+        *self.slot(phase) += start.elapsed();
+        out
+    }
+
+    /// Adds the time elapsed since `start` to `phase`.
+    #[inline]
+    pub fn record(&mut self, phase: Phase, start: Instant) {
+        *self.slot(phase) += start.elapsed();
+    }
+
+    fn slot(&mut self, phase: Phase) -> &mut Duration {
+        match phase {
+            Phase::Neighbours => &mut self.neighbours,
+            Phase::Renormalisation => &mut self.renormalisation,
+            Phase::Rates => &mut self.rates,
+            Phase::Shifting => &mut self.shifting,
+            Phase::Integration => &mut self.integration,
+            Phase::Boundaries => &mut self.boundaries,
+        }
+    }
+
+    /// Every phase with its name, in step order.
+    pub fn entries(&self) -> [(&'static str, Duration); 6] {
+        [
+            ("neighbours", self.neighbours),
+            ("renormalisation", self.renormalisation),
+            ("rates", self.rates),
+            ("shifting", self.shifting),
+            ("integration", self.integration),
+            ("boundaries", self.boundaries),
+        ]
+    }
+
+    /// Sum over phases.
+    pub fn total(&self) -> Duration {
+        self.entries().iter().map(|e| e.1).sum()
+    }
+}
