@@ -23,12 +23,13 @@ pub enum IntegratorChoice {
 
 impl IntegratorChoice {
     /// The default Courant number of Eq. 5 (Δt_c = CFL·h/c0) for this
-    /// integrator, found by the stability search of `sph-validate cfl`
-    /// (largest stable value on the Taylor–Green vortex and a lattice at rest,
-    /// with a margin of about 25 %; README, "Time step").
+    /// integrator, from the stability search of `sph-validate cfl` on the
+    /// Taylor–Green vortex (README, "Time step"): the leapfrog goes unstable
+    /// between CFL 1.5 and 1.8, so 1.0 keeps a third in reserve; RK4 stays
+    /// stable beyond 3 and takes the paper's (and δ⁺-SPH's) 1.5.
     pub fn default_cfl(self) -> f64 {
         match self {
-            IntegratorChoice::Leapfrog => 0.4,
+            IntegratorChoice::Leapfrog => 1.0,
             IntegratorChoice::RungeKutta4 => 1.5,
         }
     }

@@ -49,96 +49,162 @@ pub struct RateConstants<const D: usize> {
     pub inv_w_dx: f64,
 }
 
-/// Evaluates [`Rates`] for every integrated particle (walls get zero), and the
-/// shifting sums for every shifted particle when `shift` is given.
+/// Which terms a rate evaluation computes.
+///
+/// The leapfrog evaluates momentum and continuity at different
+/// configurations (see [`crate::simulation`]); RK4 evaluates all at once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Terms {
+    /// du/dt (Eq. 3, momentum).
+    pub momentum: bool,
+    /// dρ/dt (Eq. 3, continuity with δ-diffusion).
+    pub continuity: bool,
+    /// The shifting sums of Eq. 6–7.
+    pub shifting: bool,
+}
+
+impl Terms {
+    /// Whether the terms need the renormalized density gradient and L_i.
+    pub fn need_renormalisation(self) -> bool {
+        self.continuity || self.shifting
+    }
+}
+
+/// Evaluates the chosen [`Terms`] for every integrated particle; walls, and
+/// terms not chosen, get zero. The shifting sums are computed only for
+/// shifted particles, and only when `shift` is given.
 pub fn evaluate_rates<const D: usize>(
     particles: &Particles<D>,
     neighbours: &NeighbourList<D>,
     renormalised: &[Renormalised<D>],
     constants: &RateConstants<D>,
+    terms: Terms,
     rates: &mut Vec<Rates<D>>,
-    shift: Option<&mut Vec<ShiftSums<D>>>,
+    shift: &mut Vec<ShiftSums<D>>,
 ) {
+    let n = particles.len();
     rates.clear();
-    rates.resize(particles.len(), Rates::default());
-    match shift {
-        Some(shift) => {
-            shift.clear();
-            shift.resize(particles.len(), ShiftSums::new());
-            rates
-                .par_iter_mut()
-                .zip(shift.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, (r, s))| {
-                    if particles.kind[i].is_integrated() {
-                        let with_shift = particles.kind[i].is_shifted();
-                        (*r, *s) = if with_shift {
-                            particle_rates::<D, true>(i, particles, neighbours, renormalised, constants)
-                        } else {
-                            particle_rates::<D, false>(i, particles, neighbours, renormalised, constants)
-                        };
-                    }
-                });
-        }
-        None => rates.par_iter_mut().enumerate().for_each(|(i, r)| {
-            if particles.kind[i].is_integrated() {
-                *r = particle_rates::<D, false>(i, particles, neighbours, renormalised, constants).0;
-            }
-        }),
+    rates.resize(n, Rates::default());
+    shift.clear();
+    if terms.shifting {
+        shift.resize(n, ShiftSums::new());
+    }
+    let run = Pass {
+        particles,
+        neighbours,
+        renormalised,
+        constants,
+    };
+    match (terms.momentum, terms.continuity, terms.shifting) {
+        (true, true, true) => run.with_shift::<true, true>(rates, shift),
+        (true, false, true) => run.with_shift::<true, false>(rates, shift),
+        (false, true, true) => run.with_shift::<false, true>(rates, shift),
+        (false, false, true) => run.with_shift::<false, false>(rates, shift),
+        (true, true, false) => run.without_shift::<true, true>(rates),
+        (true, false, false) => run.without_shift::<true, false>(rates),
+        (false, true, false) => run.without_shift::<false, true>(rates),
+        (false, false, false) => {}
     }
 }
 
-/// One particle's sums over its neighbours.
-#[inline(always)]
-fn particle_rates<const D: usize, const SHIFT: bool>(
-    i: usize,
-    particles: &Particles<D>,
-    neighbours: &NeighbourList<D>,
-    renormalised: &[Renormalised<D>],
-    c: &RateConstants<D>,
-) -> (Rates<D>, ShiftSums<D>) {
-    let (x_u, x_rho, x_p, x_m, x_kind) = (
-        &particles.velocity,
-        &particles.density,
-        &particles.pressure,
-        &particles.mass,
-        &particles.kind,
-    );
-    let (u_i, rho_i, p_i) = (x_u[i], x_rho[i], x_p[i]);
-    let grad_rho_i = renormalised[i].density_gradient;
-    let mut continuity = ContinuitySums::new();
-    let mut momentum = MomentumSums::<D>::new();
-    let mut shift = ShiftSums::<D>::new();
-    for pair in neighbours.of(i) {
-        let j = pair.j as usize;
-        let rho_j = x_rho[j];
-        let v_j = x_m[j] / rho_j;
-        let grad_v = pair.grad_w * v_j;
-        let u_ji = x_u[j] - u_i;
-        let r2 = pair.distance * pair.distance;
-        continuity.add_divergence(&u_ji, &grad_v);
-        if x_kind[j].is_integrated() {
-            let grad_rho_j = renormalised[j].density_gradient;
-            continuity.add_diffusion(rho_i, rho_j, &pair.r_ij, r2, &grad_rho_i, &grad_rho_j, &grad_v);
-        }
-        momentum.add_pressure(p_i, x_p[j], &grad_v);
-        momentum.add_viscous(&u_ji, &pair.r_ij, r2, c.regularisation, &grad_v);
-        if SHIFT {
-            let m_over_rho = x_m[j] / (rho_i + rho_j);
-            shift.add_pair(
-                pair.w,
-                c.inv_w_dx,
-                &pair.grad_w,
-                m_over_rho,
-                &u_ji,
-                x_p[j] - p_i,
-                &grad_v,
-            );
-        }
+/// The inputs of one pass, shared by its monomorphized variants.
+struct Pass<'a, const D: usize> {
+    particles: &'a Particles<D>,
+    neighbours: &'a NeighbourList<D>,
+    renormalised: &'a [Renormalised<D>],
+    constants: &'a RateConstants<D>,
+}
+
+impl<const D: usize> Pass<'_, D> {
+    fn with_shift<const M: bool, const C: bool>(&self, rates: &mut [Rates<D>], shift: &mut [ShiftSums<D>]) {
+        let kind = &self.particles.kind;
+        rates
+            .par_iter_mut()
+            .zip(shift.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (r, s))| {
+                if kind[i].is_shifted() {
+                    (*r, *s) = self.particle::<M, C, true>(i);
+                } else if kind[i].is_integrated() {
+                    *r = self.particle::<M, C, false>(i).0;
+                }
+            });
     }
-    let rates = Rates {
-        density_rate: continuity.density_rate(rho_i, c.diffusion_scale),
-        acceleration: momentum.acceleration(rho_i, c.viscosity, &c.body_force),
-    };
-    (rates, shift)
+
+    fn without_shift<const M: bool, const C: bool>(&self, rates: &mut [Rates<D>]) {
+        let kind = &self.particles.kind;
+        rates.par_iter_mut().enumerate().for_each(|(i, r)| {
+            if kind[i].is_integrated() {
+                *r = self.particle::<M, C, false>(i).0;
+            }
+        });
+    }
+
+    /// One particle's sums over its neighbours: momentum if `M`, continuity
+    /// if `C`, shifting if `S`.
+    #[inline(always)]
+    fn particle<const M: bool, const C: bool, const S: bool>(&self, i: usize) -> (Rates<D>, ShiftSums<D>) {
+        let particles = self.particles;
+        let c = self.constants;
+        let (x_u, x_rho, x_p, x_m, x_kind) = (
+            &particles.velocity,
+            &particles.density,
+            &particles.pressure,
+            &particles.mass,
+            &particles.kind,
+        );
+        let (u_i, rho_i, p_i) = (x_u[i], x_rho[i], x_p[i]);
+        let grad_rho_i = if C {
+            self.renormalised[i].density_gradient
+        } else {
+            Vector::zeros()
+        };
+        let mut continuity = ContinuitySums::new();
+        let mut momentum = MomentumSums::<D>::new();
+        let mut shift = ShiftSums::<D>::new();
+        for pair in self.neighbours.of(i) {
+            let j = pair.j as usize;
+            let rho_j = x_rho[j];
+            let v_j = x_m[j] / rho_j;
+            let grad_v = pair.grad_w * v_j;
+            let u_ji = x_u[j] - u_i;
+            let r2 = pair.distance * pair.distance;
+            if C {
+                continuity.add_divergence(&u_ji, &grad_v);
+                if x_kind[j].is_integrated() {
+                    let grad_rho_j = self.renormalised[j].density_gradient;
+                    continuity.add_diffusion(rho_i, rho_j, &pair.r_ij, r2, &grad_rho_i, &grad_rho_j, &grad_v);
+                }
+            }
+            if M {
+                momentum.add_pressure(p_i, x_p[j], &grad_v);
+                momentum.add_viscous(&u_ji, &pair.r_ij, r2, c.regularisation, &grad_v);
+            }
+            if S {
+                let m_over_rho = x_m[j] / (rho_i + rho_j);
+                shift.add_pair(
+                    pair.w,
+                    c.inv_w_dx,
+                    &pair.grad_w,
+                    m_over_rho,
+                    &u_ji,
+                    x_p[j] - p_i,
+                    &grad_v,
+                );
+            }
+        }
+        let rates = Rates {
+            density_rate: if C {
+                continuity.density_rate(rho_i, c.diffusion_scale)
+            } else {
+                0.0
+            },
+            acceleration: if M {
+                momentum.acceleration(rho_i, c.viscosity, &c.body_force)
+            } else {
+                Vector::zeros()
+            },
+        };
+        (rates, shift)
+    }
 }

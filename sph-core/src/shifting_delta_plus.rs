@@ -11,10 +11,11 @@
 //!   RK-sized CFL = 1.5 this is Eq. 6 as printed; with a smaller leapfrog step
 //!   it shifts proportionally less per step and so the same per unit time,
 //!   which keeps shifting a diffusion with a fixed coefficient ∝ U h.
-//! - The sum is taken at the configuration of the rate evaluation at the start
-//!   of the step, in the same neighbour pass as the rates, and applied after
-//!   the drift. The configurations differ by u Δt ≤ CFL·Ma·h, below the 0.05 Δx
-//!   clamp's own resolution, and a second neighbour pass per step is saved.
+//! - The sum is taken at the configuration it is applied to, at the end of the
+//!   step: in the leapfrog it shares the continuity pass; RK4 adds a light
+//!   pass for it after its last stage. (Taking it from the first RK4 stage, a
+//!   step earlier, saves that pass but raised the Taylor–Green energy error
+//!   at 50 × 50 from 20 % to 24 %.)
 //! - Near a free surface only the tangential part is kept, δr ← (I − n⊗n) δr.
 
 use crate::math::{Matrix, Vector};

@@ -16,7 +16,28 @@ use crate::math::Vector;
 use crate::neighbours::{CellGrid, GridError, NeighbourList, Periodicity};
 use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch};
-use crate::rates::{evaluate_rates, RateConstants, Rates};
+use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
+
+const SHIFT_ONLY: Terms = Terms {
+    momentum: false,
+    continuity: false,
+    shifting: true,
+};
+const RATES_ONLY: Terms = Terms {
+    momentum: true,
+    continuity: true,
+    shifting: false,
+};
+const MOMENTUM: Terms = Terms {
+    momentum: true,
+    continuity: false,
+    shifting: false,
+};
+const CONTINUITY_AND_SHIFT: Terms = Terms {
+    momentum: false,
+    continuity: true,
+    shifting: true,
+};
 use crate::renormalisation::{renormalise, Renormalised};
 use crate::shifting_delta_plus::{shift_displacement, taylor_correction, ShiftSums};
 use crate::timers::{Phase, PhaseTimers};
@@ -135,8 +156,11 @@ pub struct Simulation<const D: usize> {
     rates: Vec<Rates<D>>,
     shift_sums: Vec<ShiftSums<D>>,
     renormalisation_fallbacks: usize,
-    /// Whether `rates` and `shift_sums` belong to the current state (leapfrog reuses them).
+    /// Whether the continuity rates and shifting sums belong to the current
+    /// particle set (the leapfrog reuses those of the previous step's end).
     rates_current: bool,
+    /// max |du/dt| of the last momentum evaluation, for the time step.
+    max_acceleration: f64,
     rk4: Rk4Stages<D>,
     timers: PhaseTimers,
 }
@@ -200,6 +224,7 @@ impl<const D: usize> Simulation<D> {
             shift_sums: Vec::new(),
             renormalisation_fallbacks: 0,
             rates_current: false,
+            max_acceleration: 0.0,
             rk4: Rk4Stages::default(),
             timers: PhaseTimers::default(),
         })
@@ -280,32 +305,52 @@ impl<const D: usize> Simulation<D> {
         })
     }
 
-    /// Kick–drift–kick leapfrog:
-    /// u^{n+½} = u^n + ½Δt a^n, ρ^{n+½} = ρ^n + ½Δt Dρ^n, r^{n+1} = r^n + Δt u^{n+½},
-    /// then (a, Dρ)^{n+1} at (r^{n+1}, u^{n+½}, ρ^{n+½}) and the second half kick.
-    /// One rate evaluation per step: the one closing a step opens the next.
+    /// The leapfrog in its position-Verlet (drift–kick–drift) form, with the
+    /// density drifted like a position:
+    ///
+    ///   r^{n+½} = r^n + ½Δt u^n,  ρ^{n+½} = ρ^n + ½Δt Dρ^n,
+    ///   u^{n+1} = u^n + Δt a(r^{n+½}, ρ^{n+½}, u^n),
+    ///   r^{n+1} = r^{n+½} + ½Δt u^{n+1},  ρ^{n+1} = ρ^{n+½} + ½Δt Dρ(r^{n+1}, u^{n+1}).
+    ///
+    /// Decision: the paper names "leapfrog" only. Kicking ρ and u together
+    /// with rates of one lagged state (the naive kick–drift–kick) integrates
+    /// the acoustic pair ρ̇ ∝ −∇·u, u̇ ∝ −∇ρ by forward Euler and is unstable at
+    /// any Courant number (the pressure noise of the Taylor–Green test grows
+    /// without bound). Staggering them as here is the Störmer–Verlet scheme
+    /// for that pair: symplectic and stable up to CFL = 2 on it. It needs two
+    /// neighbour passes per step, momentum at the midpoint and continuity
+    /// (with the shifting sums) at the end, each lighter than a full RK4 stage;
+    /// Dρ^n is the continuity of the previous step's end.
     fn step_leapfrog(&mut self) -> Result<f64, StepError> {
         if !self.rates_current {
-            self.evaluate(true, true)?;
+            self.evaluate(false, CONTINUITY_AND_SHIFT)?;
         }
-        let start = Instant::now();
-        let dt = self.time_step();
-        self.timers.record(Phase::Integration, start);
-        self.kick(0.5 * dt);
-        self.drift(dt);
-        self.time += dt;
-        self.finish_step(dt);
-        self.evaluate(true, true)?;
-        self.kick(0.5 * dt);
+        let dt = {
+            let start = Instant::now();
+            let dt = self.time_step();
+            self.timers.record(Phase::Integration, start);
+            dt
+        };
+        self.drift(0.5 * dt);
+        self.kick_density(0.5 * dt);
+        self.time += 0.5 * dt;
+        self.evaluate(true, MOMENTUM)?;
+        self.kick_velocity(dt);
+        self.drift(0.5 * dt);
+        self.time += 0.5 * dt;
+        self.call_after_drift();
+        self.evaluate(false, CONTINUITY_AND_SHIFT)?;
+        self.kick_density(0.5 * dt);
         self.apply_equation_of_state();
+        self.shift_and_finish(dt);
         Ok(dt)
     }
 
-    /// Classical RK4 on (r, u, ρ). Shifting is applied once per step, with
-    /// the shifting sums of the first stage (the start of the step) and the
-    /// renormalization of the last.
+    /// Classical RK4 on (r, u, ρ), followed by shifting from a pass at the
+    /// final configuration (so that, as in the leapfrog, the shift is computed
+    /// where it is applied).
     fn step_rk4(&mut self) -> Result<f64, StepError> {
-        self.evaluate(true, true)?;
+        self.evaluate(true, RATES_ONLY)?;
         let dt = self.time_step();
         let mut rk = std::mem::take(&mut self.rk4);
         self.timers
@@ -316,7 +361,7 @@ impl<const D: usize> Simulation<D> {
                 rk.advance_from_start(&mut self.particles, &self.periodicity, stage_dt);
             });
             self.time = t0 + stage_dt;
-            self.evaluate(false, false)?;
+            self.evaluate(false, RATES_ONLY)?;
             self.timers.time(Phase::Integration, || {
                 rk.accumulate(&self.particles, &self.rates, weight)
             });
@@ -327,13 +372,17 @@ impl<const D: usize> Simulation<D> {
         self.rk4 = rk;
         self.time = t0 + dt;
         self.apply_equation_of_state();
-        self.finish_step(dt);
+        self.call_after_drift();
+        if self.parameters.shifting.enabled {
+            self.evaluate(false, SHIFT_ONLY)?;
+        }
+        self.shift_and_finish(dt);
         self.rates_current = false;
         Ok(dt)
     }
 
-    /// The `after_drift` hooks, shifting, and the `after_shifting` hooks.
-    fn finish_step(&mut self, dt: f64) {
+    /// The `after_drift` hooks, which must keep the particle count.
+    fn call_after_drift(&mut self) {
         let count = self.particles.len();
         self.call_hooks(|b, p, ctx| b.after_drift(p, ctx));
         assert_eq!(
@@ -341,13 +390,19 @@ impl<const D: usize> Simulation<D> {
             count,
             "a boundary added or removed particles in after_drift; do it in after_shifting"
         );
+    }
+
+    /// Shifting, then the `after_shifting` hooks. If those change the
+    /// particle count, the continuity of the next leapfrog step is re-evaluated.
+    fn shift_and_finish(&mut self, dt: f64) {
         if self.parameters.shifting.enabled {
             let start = Instant::now();
             self.shift_particles(dt);
             self.timers.record(Phase::Shifting, start);
         }
+        let count = self.particles.len();
         self.call_hooks(|b, p, ctx| b.after_shifting(p, ctx));
-        self.rates_current = false;
+        self.rates_current = self.particles.len() == count;
     }
 
     fn call_hooks(&mut self, f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>)) {
@@ -365,9 +420,9 @@ impl<const D: usize> Simulation<D> {
         });
     }
 
-    /// One rate evaluation at the current state (module doc). `sort` re-sorts
-    /// the particles by cell; `with_shift` also computes the shifting sums.
-    pub fn evaluate(&mut self, sort: bool, with_shift: bool) -> Result<(), StepError> {
+    /// One rate evaluation of `terms` at the current state (module doc).
+    /// `sort` re-sorts the particles by cell first.
+    pub fn evaluate(&mut self, sort: bool, terms: Terms) -> Result<(), StepError> {
         self.apply_equation_of_state();
         match self.parameters.kernel {
             KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort)?,
@@ -387,7 +442,14 @@ impl<const D: usize> Simulation<D> {
                 b.before_rates(particles, neighbours, &ctx);
             }
         });
+        let terms = Terms {
+            shifting: terms.shifting && self.parameters.shifting.enabled,
+            ..terms
+        };
         self.timers.time(Phase::Renormalisation, || {
+            if !terms.need_renormalisation() {
+                return;
+            }
             self.renormalisation_fallbacks = renormalise(
                 &self.particles,
                 &self.neighbours,
@@ -407,18 +469,24 @@ impl<const D: usize> Simulation<D> {
             }
         });
         let constants = self.rate_constants();
-        let shift = (with_shift && self.parameters.shifting.enabled).then_some(&mut self.shift_sums);
         self.timers.time(Phase::Rates, || {
             evaluate_rates(
                 &self.particles,
                 &self.neighbours,
                 &self.renormalised,
                 &constants,
+                terms,
                 &mut self.rates,
-                shift,
+                &mut self.shift_sums,
             )
         });
-        self.rates_current = true;
+        if terms.momentum {
+            self.max_acceleration = self
+                .rates
+                .par_iter()
+                .map(|r| r.acceleration.norm())
+                .reduce(|| 0.0, f64::max);
+        }
         Ok(())
     }
 
@@ -471,32 +539,34 @@ impl<const D: usize> Simulation<D> {
         if nu > 0.0 {
             dt = dt.min(0.125 * h * h / nu);
         }
-        let a_max = self
-            .rates
-            .par_iter()
-            .map(|r| r.acceleration.norm())
-            .reduce(|| 0.0, f64::max);
+        let a_max = self.max_acceleration;
         if a_max > 0.0 {
             dt = dt.min(0.25 * (h / a_max).sqrt());
         }
         dt
     }
 
-    fn kick(&mut self, dt: f64) {
+    fn kick_velocity(&mut self, dt: f64) {
         let (particles, rates) = (&mut self.particles, &self.rates);
         self.timers.time(Phase::Integration, || {
             let kind = &particles.kind;
-            particles
-                .velocity
-                .par_iter_mut()
-                .zip(particles.density.par_iter_mut())
-                .enumerate()
-                .for_each(|(i, (u, rho))| {
-                    if kind[i].is_integrated() {
-                        *u += rates[i].acceleration * dt;
-                        *rho += rates[i].density_rate * dt;
-                    }
-                });
+            particles.velocity.par_iter_mut().enumerate().for_each(|(i, u)| {
+                if kind[i].is_integrated() {
+                    *u += rates[i].acceleration * dt;
+                }
+            });
+        });
+    }
+
+    fn kick_density(&mut self, dt: f64) {
+        let (particles, rates) = (&mut self.particles, &self.rates);
+        self.timers.time(Phase::Integration, || {
+            let kind = &particles.kind;
+            particles.density.par_iter_mut().enumerate().for_each(|(i, rho)| {
+                if kind[i].is_integrated() {
+                    *rho += rates[i].density_rate * dt;
+                }
+            });
         });
     }
 

@@ -1,0 +1,3 @@
+//! The validation and verification cases.
+
+pub mod taylor_green;

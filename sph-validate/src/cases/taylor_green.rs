@@ -1,0 +1,141 @@
+//! The Taylor–Green vortex in a periodic box: a verification case of the core
+//! numerics against an exact solution of the Navier–Stokes equations.
+//!
+//! On [0, L)² with k = 2π/L and F(t) = exp(−2νk²t),
+//!   u = −U cos(kx) sin(ky) F,  v = U sin(kx) cos(ky) F,
+//!   p = −(ρ0 U²/4) (cos(2kx) + cos(2ky)) F²,
+//! so the kinetic energy decays as E(t) = E(0) exp(−4νk²t) = E(0) exp(−16π²νt/L²).
+
+use sph_core::prelude::*;
+use sph_geometry::lattice::cartesian_lattice;
+use std::f64::consts::PI;
+
+/// Set-up of a Taylor–Green run.
+#[derive(Debug, Clone, Copy)]
+pub struct TaylorGreen {
+    /// Particles per side.
+    pub particles_per_side: usize,
+    /// Reynolds number U L/ν.
+    pub reynolds: f64,
+    /// Box side L (m).
+    pub side: f64,
+    /// Velocity amplitude U (m/s).
+    pub velocity: f64,
+    /// Reference density ρ0.
+    pub density: f64,
+}
+
+impl TaylorGreen {
+    /// The vortex at Re = 100 in a unit box, U = 1, water density.
+    pub fn new(particles_per_side: usize) -> Self {
+        Self {
+            particles_per_side,
+            reynolds: 100.0,
+            side: 1.0,
+            velocity: 1.0,
+            density: 1000.0,
+        }
+    }
+
+    /// Parameters with c0 = 10 U (Ma = 0.1) and μ from Re.
+    pub fn parameters(&self) -> Parameters<2> {
+        let dx = self.side / self.particles_per_side as f64;
+        let mu = self.density * self.velocity * self.side / self.reynolds;
+        let mut p = Parameters::new(dx, 10.0 * self.velocity, self.velocity, mu);
+        p.reference_density = self.density;
+        p
+    }
+
+    fn wavenumber(&self) -> f64 {
+        2.0 * PI / self.side
+    }
+
+    /// The exact velocity at `x` and time `t`.
+    pub fn velocity_at(&self, x: &Vector<2>, t: f64) -> Vector<2> {
+        let k = self.wavenumber();
+        let f = self.decay(t);
+        self.velocity
+            * f
+            * Vector::<2>::new(
+                -(k * x.x).cos() * (k * x.y).sin(),
+                (k * x.x).sin() * (k * x.y).cos(),
+            )
+    }
+
+    /// The exact pressure at `x` and time `t`.
+    pub fn pressure_at(&self, x: &Vector<2>, t: f64) -> f64 {
+        let k = self.wavenumber();
+        -0.25
+            * self.density
+            * self.velocity.powi(2)
+            * ((2.0 * k * x.x).cos() + (2.0 * k * x.y).cos())
+            * self.decay(t).powi(2)
+    }
+
+    /// F(t) = exp(−2νk²t).
+    fn decay(&self, t: f64) -> f64 {
+        let nu = self.velocity * self.side / self.reynolds;
+        (-2.0 * nu * self.wavenumber().powi(2) * t).exp()
+    }
+
+    /// E(t)/E(0) = exp(−16π²νt/L²).
+    pub fn energy_ratio(&self, t: f64) -> f64 {
+        self.decay(t).powi(2)
+    }
+
+    /// The initial particles: a lattice with the exact velocity and pressure,
+    /// density from the equation of state, and volumes Δx².
+    pub fn particles(&self, parameters: &Parameters<2>) -> Particles<2> {
+        let dx = parameters.particle_spacing;
+        let eos = EquationOfState {
+            sound_speed: parameters.sound_speed,
+            reference_density: parameters.reference_density,
+            background_pressure: parameters.background_pressure,
+        };
+        let mut particles = Particles::new();
+        for x in cartesian_lattice(Vector::<2>::zeros(), Vector::<2>::repeat(self.side), dx) {
+            let density = eos.density(self.pressure_at(&x, 0.0) + parameters.background_pressure);
+            particles.push(Particle {
+                position: x,
+                velocity: self.velocity_at(&x, 0.0),
+                density,
+                pressure: 0.0,
+                mass: density * dx * dx,
+                kind: ParticleKind::Fluid,
+            });
+        }
+        particles
+    }
+
+    /// A ready-to-run simulation with `parameters`.
+    pub fn simulation(&self, parameters: Parameters<2>) -> Simulation<2> {
+        let particles = self.particles(&parameters);
+        let box_ = Periodicity::all(Vector::zeros(), Vector::repeat(self.side));
+        Simulation::new(particles, parameters, box_).expect("the Taylor–Green set-up is valid")
+    }
+}
+
+/// Kinetic energy Σ ½ m |u|² (summed in slot order).
+pub fn kinetic_energy<const D: usize>(particles: &Particles<D>) -> f64 {
+    particles
+        .mass
+        .iter()
+        .zip(&particles.velocity)
+        .map(|(m, u)| 0.5 * m * u.norm_squared())
+        .sum()
+}
+
+/// The largest relative deviation of E(t)/E(0) from the exact decay over a
+/// run to t U/L = `end`, sampled every step.
+pub fn energy_decay_error(case: &TaylorGreen, parameters: Parameters<2>, end: f64) -> f64 {
+    let mut sim = case.simulation(parameters);
+    let e0 = kinetic_energy(sim.particles());
+    let t_end = end * case.side / case.velocity;
+    let mut worst: f64 = 0.0;
+    while sim.time() < t_end {
+        sim.step().expect("the Taylor–Green run stays finite");
+        let ratio = kinetic_energy(sim.particles()) / e0;
+        worst = worst.max((ratio / case.energy_ratio(sim.time()) - 1.0).abs());
+    }
+    worst
+}
