@@ -76,6 +76,18 @@ impl PhaseTimers {
         ]
     }
 
+    /// The time accumulated since `earlier`, a copy taken before.
+    pub fn since(&self, earlier: &PhaseTimers) -> PhaseTimers {
+        PhaseTimers {
+            neighbours: self.neighbours - earlier.neighbours,
+            renormalisation: self.renormalisation - earlier.renormalisation,
+            rates: self.rates - earlier.rates,
+            shifting: self.shifting - earlier.shifting,
+            integration: self.integration - earlier.integration,
+            boundaries: self.boundaries - earlier.boundaries,
+        }
+    }
+
     /// Sum over phases.
     pub fn total(&self) -> Duration {
         self.entries().iter().map(|e| e.1).sum()

@@ -1,3 +1,9 @@
 //! # sph-io
 //!
 //! Scene files (JSON), VTK output for ParaView, CSV series and checkpoints.
+//! Every file is written atomically ([`write_atomic`]), so that a crash
+//! never leaves a truncated output behind.
+
+pub mod atomic;
+
+pub use atomic::write_atomic;

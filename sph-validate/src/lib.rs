@@ -1,5 +1,11 @@
 //! # sph-validate
 //!
-//! The validation harness: every case against its reference, with its cost.
+//! The validation harness: every case against its reference, with its cost,
+//! a report, the throughput benchmark and the time-step stability search.
 
+pub mod bench;
 pub mod cases;
+pub mod cfl;
+pub mod progress;
+pub mod registry;
+pub mod report;

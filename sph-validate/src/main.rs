@@ -1,1 +1,176 @@
-fn main() {}
+//! `sph-validate`: run the validation cases, the benchmark and the
+//! time-step stability search.
+
+use clap::{Parser, Subcommand};
+use sph_core::params::IntegratorChoice;
+use sph_validate::registry::{self, Level};
+use sph_validate::report::{write_report, CaseResult};
+use sph_validate::{bench, cfl};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(version, about = "Validation harness of the δ⁺-SPH open-boundary solver")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Integrator {
+    Leapfrog,
+    Rk4,
+}
+
+impl From<Integrator> for IntegratorChoice {
+    fn from(i: Integrator) -> Self {
+        match i {
+            Integrator::Leapfrog => IntegratorChoice::Leapfrog,
+            Integrator::Rk4 => IntegratorChoice::RungeKutta4,
+        }
+    }
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every case (or those whose name contains FILTER) against its
+    /// reference; write a report; exit non-zero if any case fails.
+    All {
+        /// Only the cases whose name contains this.
+        filter: Option<String>,
+        /// Resolution and run length.
+        #[arg(long, value_enum, default_value = "quick")]
+        level: Level,
+        /// List the cases and exit.
+        #[arg(long)]
+        list: bool,
+        /// Output folder.
+        #[arg(long, default_value = "output")]
+        out: PathBuf,
+    },
+    /// Throughput of the Taylor–Green box, by phase, on 1 and 2 threads.
+    Bench {
+        /// Particles per side of the box (each size is run).
+        #[arg(long, value_delimiter = ',', default_values_t = [100, 400])]
+        sides: Vec<usize>,
+        /// Thread counts (each is run).
+        #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
+        threads: Vec<usize>,
+        /// Timed steps per configuration.
+        #[arg(long, default_value_t = 20)]
+        steps: u64,
+        /// Time integrator.
+        #[arg(long, value_enum, default_value = "leapfrog")]
+        integrator: Integrator,
+    },
+    /// The largest stable Courant number of each integrator (bisection on
+    /// the Taylor–Green vortex).
+    Cfl {
+        /// Particles per side.
+        #[arg(long, default_value_t = 50)]
+        side: usize,
+        /// Bisection steps.
+        #[arg(long, default_value_t = 5)]
+        iterations: usize,
+    },
+}
+
+fn main() -> ExitCode {
+    match Cli::parse().command {
+        Command::All {
+            filter,
+            level,
+            list,
+            out,
+        } => run_all(filter.as_deref(), level, list, &out),
+        Command::Bench {
+            sides,
+            threads,
+            steps,
+            integrator,
+        } => {
+            let integrator = integrator.into();
+            let rows: Vec<_> = sides
+                .iter()
+                .flat_map(|&s| threads.iter().map(move |&t| (s, t)))
+                .map(|(s, t)| bench::measure(s, t, integrator, 2, steps))
+                .collect();
+            bench::print_table(integrator, &rows);
+            ExitCode::SUCCESS
+        }
+        Command::Cfl { side, iterations } => {
+            for (integrator, low, high) in [
+                (IntegratorChoice::Leapfrog, 0.5, 3.0),
+                (IntegratorChoice::RungeKutta4, 1.0, 3.0),
+            ] {
+                let (stable, unstable) = cfl::bisect(integrator, low, high, iterations, side);
+                println!(
+                    "{integrator:?}: stable at CFL {stable:.3}, unstable at {unstable:.3} (default {})",
+                    integrator.default_cfl()
+                );
+            }
+            ExitCode::SUCCESS
+        }
+    }
+}
+
+fn run_all(filter: Option<&str>, level: Level, list: bool, out: &std::path::Path) -> ExitCode {
+    let cases = registry::select(filter);
+    if list {
+        for c in &cases {
+            println!("{:20} {}", c.name(), c.description());
+        }
+        return ExitCode::SUCCESS;
+    }
+    if cases.is_empty() {
+        eprintln!("no case matches {filter:?}; `sph-validate all --list` shows them");
+        return ExitCode::FAILURE;
+    }
+    let mut results = Vec::new();
+    for case in cases {
+        eprintln!("running {} ({level:?})", case.name());
+        let outcome = case.run(level, &out.join(case.name())).map_err(|e| e.to_string());
+        let result = CaseResult {
+            name: case.name().to_string(),
+            description: case.description().to_string(),
+            outcome,
+        };
+        print_result(&result);
+        results.push(result);
+    }
+    if let Err(e) = write_report(out, level, &results) {
+        eprintln!("cannot write the report into {}: {e}", out.display());
+        return ExitCode::FAILURE;
+    }
+    let failed = results.iter().filter(|r| !r.passed()).count();
+    println!("report: {}", out.join("report.md").display());
+    println!("validation: {} passed, {failed} failed", results.len() - failed);
+    if failed == 0 {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    }
+}
+
+fn print_result(r: &CaseResult) {
+    match &r.outcome {
+        Err(e) => println!("{}: FAILED to run: {e}", r.name),
+        Ok(o) => {
+            for c in &o.checks {
+                println!(
+                    "{}: {} = {:.4} (reference {:.4} ± {:.4}) {}",
+                    r.name,
+                    c.metric,
+                    c.value,
+                    c.reference,
+                    c.tolerance,
+                    if c.passed { "pass" } else { "FAIL" }
+                );
+            }
+            println!(
+                "{}: {} particles, {} steps, {:.1} s, {:.3e} particle-steps/s",
+                r.name, o.cost.particles, o.cost.steps, o.cost.wall_time_s, o.cost.particle_steps_per_second
+            );
+        }
+    }
+}

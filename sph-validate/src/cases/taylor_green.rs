@@ -6,9 +6,14 @@
 //!   p = −(ρ0 U²/4) (cos(2kx) + cos(2ky)) F²,
 //! so the kinetic energy decays as E(t) = E(0) exp(−4νk²t) = E(0) exp(−16π²νt/L²).
 
+use crate::progress::Progress;
+use crate::registry::{Case, Check, Cost, Level, Outcome};
 use sph_core::prelude::*;
 use sph_geometry::lattice::cartesian_lattice;
+use sph_io::write_atomic;
 use std::f64::consts::PI;
+use std::path::Path;
+use std::time::Instant;
 
 /// Set-up of a Taylor–Green run.
 #[derive(Debug, Clone, Copy)]
@@ -125,17 +130,120 @@ pub fn kinetic_energy<const D: usize>(particles: &Particles<D>) -> f64 {
         .sum()
 }
 
-/// The largest relative deviation of E(t)/E(0) from the exact decay over a
-/// run to t U/L = `end`, sampled every step.
-pub fn energy_decay_error(case: &TaylorGreen, parameters: Parameters<2>, end: f64) -> f64 {
+/// The kinetic energy of a run against the exact decay, sampled every step.
+#[derive(Debug, Clone, Default)]
+pub struct EnergyTrace {
+    /// Simulated time t (s).
+    pub time: Vec<f64>,
+    /// E_SPH(t)/E_SPH(0).
+    pub sph: Vec<f64>,
+    /// E(t)/E(0), exact.
+    pub exact: Vec<f64>,
+    /// What the run cost.
+    pub cost: Cost,
+}
+
+impl EnergyTrace {
+    /// max_t |E_SPH(t)/E_SPH(0) / (E(t)/E(0)) − 1|.
+    pub fn max_error(&self) -> f64 {
+        self.sph
+            .iter()
+            .zip(&self.exact)
+            .map(|(s, e)| (s / e - 1.0).abs())
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Runs the vortex with `parameters` to t U/L = `end`, recording the energy.
+pub fn energy_trace(
+    case: &TaylorGreen,
+    parameters: Parameters<2>,
+    end: f64,
+    mut progress: Option<&mut Progress>,
+) -> Result<EnergyTrace, StepError> {
     let mut sim = case.simulation(parameters);
     let e0 = kinetic_energy(sim.particles());
     let t_end = end * case.side / case.velocity;
-    let mut worst: f64 = 0.0;
+    let mut trace = EnergyTrace::default();
+    let start = Instant::now();
     while sim.time() < t_end {
-        sim.step().expect("the Taylor–Green run stays finite");
-        let ratio = kinetic_energy(sim.particles()) / e0;
-        worst = worst.max((ratio / case.energy_ratio(sim.time()) - 1.0).abs());
+        sim.step()?;
+        trace.time.push(sim.time());
+        trace.sph.push(kinetic_energy(sim.particles()) / e0);
+        trace.exact.push(case.energy_ratio(sim.time()));
+        if let Some(p) = progress.as_deref_mut() {
+            p.update(sim.step_count(), sim.time(), t_end, sim.particles().len());
+        }
     }
-    worst
+    trace.cost = Cost::new(
+        sim.particles().len(),
+        sim.step_count(),
+        start.elapsed().as_secs_f64(),
+    );
+    Ok(trace)
+}
+
+/// The largest relative deviation of E(t)/E(0) from the exact decay over a
+/// run to t U/L = `end`.
+///
+/// # Panics
+/// If the run goes unstable.
+pub fn energy_decay_error(case: &TaylorGreen, parameters: Parameters<2>, end: f64) -> f64 {
+    energy_trace(case, parameters, end, None)
+        .expect("the Taylor–Green run stays finite")
+        .max_error()
+}
+
+/// The registered case: the vortex at Re = 100 to t U/L = 1.
+pub struct TaylorGreenCase;
+
+/// The instance in the registry.
+pub static CASE: TaylorGreenCase = TaylorGreenCase;
+
+/// The tolerance on max |E/E_exact − 1|: 3 % at 100² particles. The measured
+/// errors with the default numerics are 17 % at 50², 2.6 % at 100²; the
+/// paper level (200²) keeps the same bound, which the convergence clears.
+const ENERGY_TOLERANCE: f64 = 0.03;
+
+impl Case for TaylorGreenCase {
+    fn name(&self) -> &'static str {
+        "taylor-green"
+    }
+
+    fn description(&self) -> &'static str {
+        "Taylor–Green vortex, Re = 100, periodic box: kinetic energy against the exact decay"
+    }
+
+    fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn std::error::Error>> {
+        let n = match level {
+            Level::Quick => 100,
+            Level::Paper => 200,
+        };
+        let case = TaylorGreen::new(n);
+        let parameters = case.parameters();
+        write_atomic(
+            &out.join("parameters.json"),
+            &serde_json::to_vec_pretty(&parameters)?,
+        )?;
+        let mut progress = Progress::new(&format!("{} {n}²", self.name()));
+        let trace = energy_trace(&case, parameters, 1.0, Some(&mut progress))?;
+        progress.finish();
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(["t", "E_sph_over_E0", "E_exact_over_E0"])?;
+        for k in 0..trace.time.len() {
+            csv.serialize((trace.time[k], trace.sph[k], trace.exact[k]))?;
+        }
+        write_atomic(&out.join("energy.csv"), &csv.into_inner()?)?;
+        Ok(Outcome {
+            checks: vec![Check::new(
+                &format!("max |E/E_exact − 1| for t U/L ≤ 1, {n}² particles"),
+                trace.max_error(),
+                0.0,
+                ENERGY_TOLERANCE,
+                "analytic (Taylor & Green 1937)",
+            )],
+            cost: trace.cost,
+            figures: Vec::new(),
+        })
+    }
 }

@@ -1,0 +1,115 @@
+//! What a case is, what it reports, and the static list of all cases.
+
+use crate::cases;
+use serde::Serialize;
+use std::path::Path;
+
+/// How hard a run works.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Level {
+    /// Coarse enough for the CI gate: the whole set in minutes on 2 cores.
+    Quick,
+    /// The paper's resolutions and run lengths.
+    Paper,
+}
+
+/// One metric of a case against its reference.
+#[derive(Debug, Clone, Serialize)]
+pub struct Check {
+    /// What is measured, e.g. "max |E/E_exact − 1| over t U/L ≤ 1".
+    pub metric: String,
+    /// The measured value.
+    pub value: f64,
+    /// The reference value (0 for an error measure).
+    pub reference: f64,
+    /// The largest accepted |value − reference|.
+    pub tolerance: f64,
+    /// Where the reference comes from.
+    pub source: String,
+    /// Whether |value − reference| ≤ tolerance.
+    pub passed: bool,
+}
+
+impl Check {
+    /// A check of `value` against `reference` within `tolerance`.
+    pub fn new(metric: &str, value: f64, reference: f64, tolerance: f64, source: &str) -> Self {
+        Self {
+            metric: metric.to_string(),
+            value,
+            reference,
+            tolerance,
+            source: source.to_string(),
+            passed: (value - reference).abs() <= tolerance,
+        }
+    }
+}
+
+/// What a run cost.
+#[derive(Debug, Clone, Copy, Default, Serialize)]
+pub struct Cost {
+    /// Particles (at the start of the run).
+    pub particles: usize,
+    /// Time steps taken.
+    pub steps: u64,
+    /// Wall-clock time of the time loop (s).
+    pub wall_time_s: f64,
+    /// Particle-steps per second.
+    pub particle_steps_per_second: f64,
+    /// Rayon threads used.
+    pub threads: usize,
+}
+
+impl Cost {
+    /// The cost of `steps` steps of `particles` particles in `wall_time_s`.
+    pub fn new(particles: usize, steps: u64, wall_time_s: f64) -> Self {
+        Self {
+            particles,
+            steps,
+            wall_time_s,
+            particle_steps_per_second: particles as f64 * steps as f64 / wall_time_s.max(1e-12),
+            threads: rayon::current_num_threads(),
+        }
+    }
+}
+
+/// What a case reports.
+#[derive(Debug, Clone, Serialize)]
+pub struct Outcome {
+    /// Every check, in the order the report shows them.
+    pub checks: Vec<Check>,
+    /// The cost of the run.
+    pub cost: Cost,
+    /// Figures written, relative to the case's output folder.
+    pub figures: Vec<String>,
+}
+
+impl Outcome {
+    /// Whether every check passed.
+    pub fn passed(&self) -> bool {
+        self.checks.iter().all(|c| c.passed)
+    }
+}
+
+/// A validation or verification case.
+pub trait Case: Sync {
+    /// Short name, used on the command line and for the output folder.
+    fn name(&self) -> &'static str;
+    /// One line on what the case checks.
+    fn description(&self) -> &'static str;
+    /// Runs the case at `level`, writing its files into `out`.
+    fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn std::error::Error>>;
+}
+
+/// Every registered case, in report order.
+pub fn all_cases() -> Vec<&'static dyn Case> {
+    vec![&cases::taylor_green::CASE]
+}
+
+/// The cases whose name contains `filter` (all of them without a filter).
+pub fn select(filter: Option<&str>) -> Vec<&'static dyn Case> {
+    all_cases()
+        .into_iter()
+        .filter(|c| filter.is_none_or(|f| c.name().contains(f)))
+        .collect()
+}
