@@ -24,6 +24,12 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     fn shape_derivative(q: f64) -> f64;
     /// σ_D such that σ_D ∫ f(|x|) dx = 1 in `dim` dimensions (2 or 3).
     fn normalisation(dim: usize) -> f64;
+    /// (df/dq)/q for q > 0, which gives ∇W without a division where a kernel
+    /// has a closed form for it.
+    #[inline(always)]
+    fn shape_derivative_over_q(q: f64) -> f64 {
+        Self::shape_derivative(q) / q
+    }
 }
 
 /// Wendland C2: f(q) = (1 − q/2)⁴ (2q + 1), κ = 2 (Wendland 1995).
@@ -32,22 +38,21 @@ pub struct WendlandC2;
 
 impl Kernel for WendlandC2 {
     const SUPPORT: f64 = 2.0;
+    // Branch-free: (1 − q/2)₊ vanishes beyond the support.
     #[inline(always)]
     fn shape(q: f64) -> f64 {
-        if q >= 2.0 {
-            return 0.0;
-        }
-        let a = 1.0 - 0.5 * q;
+        let a = (1.0 - 0.5 * q).max(0.0);
         let a2 = a * a;
         a2 * a2 * (2.0 * q + 1.0)
     }
     #[inline(always)]
     fn shape_derivative(q: f64) -> f64 {
-        if q >= 2.0 {
-            return 0.0;
-        }
-        let a = 1.0 - 0.5 * q;
-        -5.0 * q * a * a * a
+        q * Self::shape_derivative_over_q(q)
+    }
+    #[inline(always)]
+    fn shape_derivative_over_q(q: f64) -> f64 {
+        let a = (1.0 - 0.5 * q).max(0.0);
+        -5.0 * a * a * a
     }
     fn normalisation(dim: usize) -> f64 {
         match dim {
@@ -163,7 +168,7 @@ pub struct ScaledKernel<K: Kernel, const D: usize> {
     inv_h: f64,
     /// σ_D / h^D.
     value_factor: f64,
-    /// σ_D / h^(D+1).
+    /// σ_D / h^(D+2): ∇W = r_ij · gradient_factor · (f'(q)/q).
     gradient_factor: f64,
     radius: f64,
     radius_squared: f64,
@@ -179,7 +184,7 @@ impl<K: Kernel, const D: usize> ScaledKernel<K, D> {
             h,
             inv_h: 1.0 / h,
             value_factor,
-            gradient_factor: value_factor / h,
+            gradient_factor: value_factor / (h * h),
             radius,
             radius_squared: radius * radius,
             _shape: std::marker::PhantomData,
@@ -216,7 +221,8 @@ impl<K: Kernel, const D: usize> ScaledKernel<K, D> {
         if r <= 0.0 {
             return Vector::<D>::zeros();
         }
-        r_ij * (self.gradient_factor * K::shape_derivative(r * self.inv_h) / r)
+        // dW/dr · r_ij/r = σ/h^(D+1) f'(q) r_ij/(q h).
+        r_ij * (self.gradient_factor * K::shape_derivative_over_q(r * self.inv_h))
     }
 }
 

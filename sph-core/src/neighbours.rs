@@ -309,49 +309,55 @@ impl<const D: usize> CellGrid<D> {
         }
     }
 
+    /// Number of particles in the cells around `cell` (including it).
+    fn stencil_population(&self, cell: u32) -> usize {
+        let mut total = 0;
+        self.for_each_stencil_cell(cell, |range, _| total += range.len());
+        total
+    }
+
     /// Calls `visit(j, shift)` for every particle slot j in the cells around
     /// `cell` (including it), where `shift` is the periodic image offset to add
     /// to r_j for the separation to be the minimum image.
     #[inline]
     fn for_each_candidate(&self, cell: u32, mut visit: impl FnMut(u32, &Vector<D>)) {
+        self.for_each_stencil_cell(cell, |range, shift| {
+            for &j in &self.order[range] {
+                visit(j, shift);
+            }
+        });
+    }
+
+    /// Calls `visit(range, shift)` for each of the 3^D cells around `cell`
+    /// that exist, with the range of `order` it holds and its periodic image offset.
+    #[inline]
+    fn for_each_stencil_cell(&self, cell: u32, mut visit: impl FnMut(std::ops::Range<usize>, &Vector<D>)) {
         let coord: [usize; D] = std::array::from_fn(|d| (cell as usize / self.strides[d]) % self.dims[d]);
-        let offsets = 3usize.pow(D as u32);
-        for o in 0..offsets {
+        'stencil: for o in 0..3usize.pow(D as u32) {
             let mut flat = 0;
             let mut shift = Vector::<D>::zeros();
-            let mut inside = true;
             let mut code = o;
             for d in 0..D {
-                let delta = (code % 3) as isize - 1;
+                let k = coord[d] as isize + (code % 3) as isize - 1;
                 code /= 3;
-                let k = coord[d] as isize + delta;
                 let n = self.dims[d] as isize;
-                let k = if k < 0 {
-                    if !self.periodic[d] {
-                        inside = false;
-                        break;
-                    }
+                let wrapped = if (0..n).contains(&k) {
+                    k
+                } else if !self.periodic[d] {
+                    continue 'stencil;
+                } else if k < 0 {
                     shift[d] = -self.period[d];
                     k + n
-                } else if k >= n {
-                    if !self.periodic[d] {
-                        inside = false;
-                        break;
-                    }
+                } else {
                     shift[d] = self.period[d];
                     k - n
-                } else {
-                    k
                 };
-                flat += k as usize * self.strides[d];
+                flat += wrapped as usize * self.strides[d];
             }
-            if !inside {
-                continue;
-            }
-            let (a, b) = (self.cell_start[flat] as usize, self.cell_start[flat + 1] as usize);
-            for &j in &self.order[a..b] {
-                visit(j, &shift);
-            }
+            visit(
+                self.cell_start[flat] as usize..self.cell_start[flat + 1] as usize,
+                &shift,
+            );
         }
     }
 }
@@ -371,18 +377,53 @@ pub struct Pair<const D: usize> {
     pub grad_w: Vector<D>,
 }
 
-/// The neighbours of every particle within R (excluding itself), as one flat list.
-#[derive(Debug, Clone, Default)]
-pub struct NeighbourList<const D: usize> {
-    start: Vec<u32>,
-    pairs: Vec<Pair<D>>,
+/// A neighbour candidate within R of particle i, before its kernel values.
+#[derive(Debug, Clone, Copy)]
+struct Candidate<const D: usize> {
+    j: u32,
+    r_ij: Vector<D>,
+    distance_squared: f64,
 }
 
-/// Particles per parallel task when the pair list is filled.
-const BLOCK: usize = 512;
+impl<const D: usize> Default for Candidate<D> {
+    fn default() -> Self {
+        Self {
+            j: 0,
+            r_ij: Vector::zeros(),
+            distance_squared: 0.0,
+        }
+    }
+}
+
+/// The pairs of [`BLOCK`] consecutive particles, filled by one task.
+#[derive(Debug, Clone, Default)]
+struct Block<const D: usize> {
+    /// First particle slot of the block.
+    first: usize,
+    /// `starts[k]..starts[k + 1]` indexes the pairs of particle `first + k`.
+    starts: Vec<u32>,
+    pairs: Vec<Pair<D>>,
+    /// Every particle of the stencil of one particle, within R packed first.
+    scratch: Vec<Candidate<D>>,
+}
+
+/// The neighbours of every particle within R (excluding itself).
+///
+/// Particles are processed in blocks, each filled by one task in a single
+/// scan of the cells, so that the list is the same on any number of threads
+/// and no counting pass is needed.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList<const D: usize> {
+    blocks: Vec<Block<D>>,
+    len: usize,
+}
+
+/// Particles per parallel task.
+const BLOCK: usize = 256;
 
 impl<const D: usize> NeighbourList<D> {
-    /// Rebuilds the list for `positions` from a grid built on the same positions.
+    /// Rebuilds the list for `positions` from a grid built on the same
+    /// positions with cells of edge ≥ R.
     pub fn build<K: Kernel>(
         &mut self,
         grid: &CellGrid<D>,
@@ -390,89 +431,91 @@ impl<const D: usize> NeighbourList<D> {
         kernel: &ScaledKernel<K, D>,
     ) {
         let n = positions.len();
-        let r2 = kernel.radius_squared();
-        let pair_of = |i: usize, j: u32, shift: &Vector<D>| -> Option<Pair<D>> {
-            if j as usize == i {
-                return None;
-            }
-            let r_ij = positions[i] - (positions[j as usize] + shift);
-            let d2 = r_ij.norm_squared();
-            if d2 >= r2 {
-                return None;
-            }
-            let distance = d2.sqrt();
-            Some(Pair {
-                j,
-                r_ij,
-                distance,
-                w: kernel.value(distance),
-                grad_w: kernel.gradient(&r_ij, distance),
-            })
-        };
-
-        self.start.clear();
-        self.start.resize(n + 1, 0);
-        self.start[1..].par_iter_mut().enumerate().for_each(|(i, count)| {
-            let mut c = 0;
-            grid.for_each_candidate(grid.cell_of[i], |j, s| c += pair_of(i, j, s).is_some() as u32);
-            *count = c;
-        });
-        for i in 0..n {
-            self.start[i + 1] += self.start[i];
-        }
-        let empty = Pair {
-            j: 0,
-            r_ij: Vector::zeros(),
-            distance: 0.0,
-            w: 0.0,
-            grad_w: Vector::zeros(),
-        };
-        self.pairs.clear();
-        self.pairs.resize(self.start[n] as usize, empty);
-
-        let mut blocks = Vec::with_capacity(n / BLOCK + 1);
-        let mut rest: &mut [Pair<D>] = &mut self.pairs;
-        for b in (0..n).step_by(BLOCK) {
-            let end = (b + BLOCK).min(n);
-            let len = (self.start[end] - self.start[b]) as usize;
-            let (head, tail) = rest.split_at_mut(len);
-            blocks.push((b, end, head));
-            rest = tail;
-        }
-        let start = &self.start;
-        blocks.into_par_iter().for_each(|(b, end, out)| {
-            let mut k = 0;
-            for i in b..end {
-                debug_assert_eq!(k, (start[i] - start[b]) as usize);
-                grid.for_each_candidate(grid.cell_of[i], |j, s| {
-                    if let Some(p) = pair_of(i, j, s) {
-                        out[k] = p;
-                        k += 1;
-                    }
-                });
-            }
+        self.len = n;
+        self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
+        self.blocks.par_iter_mut().enumerate().for_each(|(b, block)| {
+            block.first = b * BLOCK;
+            block.fill(grid, positions, kernel, (block.first + BLOCK).min(n));
         });
     }
 
     /// The neighbours of particle i, in cell order.
     #[inline]
     pub fn of(&self, i: usize) -> &[Pair<D>] {
-        &self.pairs[self.start[i] as usize..self.start[i + 1] as usize]
+        let block = &self.blocks[i / BLOCK];
+        let k = i - block.first;
+        &block.pairs[block.starts[k] as usize..block.starts[k + 1] as usize]
     }
 
     /// Number of particles the list was built for.
     pub fn len(&self) -> usize {
-        self.start.len().saturating_sub(1)
+        self.len
     }
 
     /// Whether the list covers no particle.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.len == 0
     }
 
     /// Total number of (directed) pairs.
     pub fn pair_count(&self) -> usize {
-        self.pairs.len()
+        self.blocks.iter().map(|b| b.pairs.len()).sum()
+    }
+}
+
+impl<const D: usize> Block<D> {
+    /// Scans the stencil of every particle `first..end` and stores its pairs.
+    ///
+    /// The scan first packs the stencil particles within R into `scratch`
+    /// without a branch (the slot advances only for those within R; about two
+    /// thirds of a 3^D stencil lie outside the support, and a branch on them
+    /// mispredicts), then evaluates the kernel on the packed ones only.
+    fn fill<K: Kernel>(
+        &mut self,
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        end: usize,
+    ) {
+        let r2 = kernel.radius_squared();
+        let Block {
+            first,
+            starts,
+            pairs,
+            scratch,
+        } = self;
+        starts.clear();
+        starts.push(0);
+        pairs.clear();
+        for i in *first..end {
+            let x_i = positions[i];
+            let stencil = grid.stencil_population(grid.cell_of[i]);
+            if scratch.len() < stencil {
+                scratch.resize(stencil, Candidate::default());
+            }
+            let mut n = 0;
+            grid.for_each_candidate(grid.cell_of[i], |j, shift| {
+                let r_ij = x_i - (positions[j as usize] + shift);
+                let distance_squared = r_ij.norm_squared();
+                scratch[n] = Candidate {
+                    j,
+                    r_ij,
+                    distance_squared,
+                };
+                n += (distance_squared < r2 && j as usize != i) as usize;
+            });
+            pairs.extend(scratch[..n].iter().map(|c| {
+                let distance = c.distance_squared.sqrt();
+                Pair {
+                    j: c.j,
+                    r_ij: c.r_ij,
+                    distance,
+                    w: kernel.value(distance),
+                    grad_w: kernel.gradient(&c.r_ij, distance),
+                }
+            }));
+            starts.push(pairs.len() as u32);
+        }
     }
 }
 
