@@ -122,6 +122,7 @@ mod tests {
                     pressure: 0.0,
                     mass: 1000.0 * dx * dx,
                     kind: ParticleKind::Fluid,
+                    group: 0,
                 });
             }
         }

@@ -14,9 +14,11 @@
 //! rates, and an open boundary turns buffer particles into fluid after shifting.
 
 use crate::eos::EquationOfState;
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{NeighbourList, Periodicity};
 use crate::params::Parameters;
 use crate::particles::Particles;
+use crate::rates::Terms;
+use std::fmt;
 
 /// What a boundary may read about the run when it is called.
 #[derive(Debug, Clone, Copy)]
@@ -29,7 +31,40 @@ pub struct HookContext<'a, const D: usize> {
     pub parameters: &'a Parameters<D>,
     /// The equation of state in force.
     pub eos: EquationOfState,
+    /// The periodic axes of the domain.
+    pub periodicity: &'a Periodicity<D>,
+    /// The time step of the step in progress (s).
+    pub dt: f64,
+    /// In `before_rates`, the terms the evaluation is about to compute (a
+    /// body force is measured at momentum evaluations); all false elsewhere.
+    pub terms: Terms,
 }
+
+/// A boundary found the state unacceptable (a particle inside a solid, a
+/// buffer that cannot place a particle).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoundaryError {
+    /// The boundary's name.
+    pub boundary: String,
+    /// Stable id of the particle concerned, if any.
+    pub id: Option<u64>,
+    /// What is wrong, with the values involved.
+    pub message: String,
+}
+
+impl fmt::Display for BoundaryError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.id {
+            Some(id) => write!(f, "{}: particle {id}: {}", self.boundary, self.message),
+            None => write!(f, "{}: {}", self.boundary, self.message),
+        }
+    }
+}
+
+impl std::error::Error for BoundaryError {}
+
+/// What a hook returns.
+pub type HookResult = Result<(), BoundaryError>;
 
 /// A boundary condition: walls, open boundaries, prescribed motion.
 ///
@@ -50,15 +85,20 @@ pub trait Boundary<const D: usize>: Send {
         _particles: &mut Particles<D>,
         _neighbours: &NeighbourList<D>,
         _ctx: &HookContext<D>,
-    ) {
+    ) -> HookResult {
+        Ok(())
     }
 
     /// Called once per step after the positions have been advanced, before
     /// shifting. Must not add or remove particles (the shifting vectors of the
     /// step are indexed by slot).
-    fn after_drift(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) {}
+    fn after_drift(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) -> HookResult {
+        Ok(())
+    }
 
     /// Called once per step after shifting, before the next rate evaluation.
     /// May add and remove particles.
-    fn after_shifting(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) {}
+    fn after_shifting(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) -> HookResult {
+        Ok(())
+    }
 }

@@ -25,6 +25,7 @@
 //!             pressure: 0.0,
 //!             mass: 1000.0 * dx * dx,
 //!             kind: ParticleKind::Fluid,
+//!             group: 0,
 //!         });
 //!     }
 //! }
@@ -55,11 +56,12 @@ pub mod timers;
 /// The names most runs need.
 pub mod prelude {
     pub use crate::eos::EquationOfState;
-    pub use crate::hooks::{Boundary, HookContext};
+    pub use crate::hooks::{Boundary, BoundaryError, HookContext, HookResult};
     pub use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
     pub use crate::math::{Matrix, Vector};
     pub use crate::neighbours::{NeighbourList, Periodicity};
     pub use crate::params::{FreeSurfaceParameters, IntegratorChoice, Parameters, ShiftingParameters};
     pub use crate::particles::{Particle, ParticleKind, Particles};
+    pub use crate::rates::Terms;
     pub use crate::simulation::{SetupError, Simulation, StepError, StepReport};
 }

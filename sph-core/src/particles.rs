@@ -62,6 +62,9 @@ pub struct Particle<const D: usize> {
     pub mass: f64,
     /// Role of the particle.
     pub kind: ParticleKind,
+    /// The boundary or body the particle belongs to (0 for plain fluid), so
+    /// that a scene with several walls or buffers can tell its particles apart.
+    pub group: u32,
 }
 
 /// All particles, one array per field, all of the same length.
@@ -79,6 +82,13 @@ pub struct Particles<const D: usize> {
     pub mass: Vec<f64>,
     /// Roles.
     pub kind: Vec<ParticleKind>,
+    /// Boundary or body of each particle ([`Particle::group`]).
+    pub group: Vec<u32>,
+    /// The velocity a particle shows its neighbours in the viscous term:
+    /// its own velocity for integrated particles (set by the core before every
+    /// rate evaluation); for a wall particle, the ghost velocity its boundary
+    /// sets (2u_wall − ũ for no-slip, Adami et al. 2012).
+    pub viscous_velocity: Vec<Vector<D>>,
     /// Stable identifiers: unchanged by sorting and removal, never reused.
     pub id: Vec<u64>,
     next_id: u64,
@@ -94,6 +104,8 @@ impl<const D: usize> Particles<D> {
             pressure: Vec::new(),
             mass: Vec::new(),
             kind: Vec::new(),
+            group: Vec::new(),
+            viscous_velocity: Vec::new(),
             id: Vec::new(),
             next_id: 0,
         }
@@ -120,6 +132,8 @@ impl<const D: usize> Particles<D> {
             pressure,
             mass,
             kind,
+            group,
+            viscous_velocity,
             id,
             next_id,
         } = self;
@@ -129,6 +143,8 @@ impl<const D: usize> Particles<D> {
         pressure.push(p.pressure);
         mass.push(p.mass);
         kind.push(p.kind);
+        group.push(p.group);
+        viscous_velocity.push(p.velocity);
         id.push(*next_id);
         *next_id += 1;
         *next_id - 1
@@ -143,6 +159,7 @@ impl<const D: usize> Particles<D> {
             pressure: self.pressure[i],
             mass: self.mass[i],
             kind: self.kind[i],
+            group: self.group[i],
         }
     }
 
@@ -155,6 +172,8 @@ impl<const D: usize> Particles<D> {
             pressure,
             mass,
             kind,
+            group,
+            viscous_velocity,
             id,
             next_id: _,
         } = self;
@@ -164,6 +183,8 @@ impl<const D: usize> Particles<D> {
         pressure.swap_remove(i);
         mass.swap_remove(i);
         kind.swap_remove(i);
+        group.swap_remove(i);
+        viscous_velocity.swap_remove(i);
         id.swap_remove(i);
     }
 
@@ -180,6 +201,8 @@ impl<const D: usize> Particles<D> {
             pressure,
             mass,
             kind,
+            group,
+            viscous_velocity,
             id,
             next_id: _,
         } = self;
@@ -189,6 +212,8 @@ impl<const D: usize> Particles<D> {
         gather(pressure, &mut scratch.scalars, order);
         gather(mass, &mut scratch.scalars, order);
         gather(kind, &mut scratch.kinds, order);
+        gather(group, &mut scratch.groups, order);
+        gather(viscous_velocity, &mut scratch.vectors, order);
         gather(id, &mut scratch.ids, order);
     }
 
@@ -204,6 +229,7 @@ pub struct PermutationScratch<const D: usize> {
     vectors: Vec<Vector<D>>,
     scalars: Vec<f64>,
     kinds: Vec<ParticleKind>,
+    groups: Vec<u32>,
     ids: Vec<u64>,
 }
 
@@ -233,6 +259,7 @@ mod tests {
                 ParticleKind::Inflow,
                 ParticleKind::Outflow,
             ][k % 4],
+            group: k as u32 * 3,
         }
     }
 

@@ -178,7 +178,8 @@ impl<const D: usize> Pass<'_, D> {
             }
             if M {
                 momentum.add_pressure(p_i, x_p[j], &grad_v);
-                momentum.add_viscous(&u_ji, &pair.r_ij, r2, c.regularisation, &grad_v);
+                let shear_u_ji = particles.viscous_velocity[j] - u_i;
+                momentum.add_viscous(&shear_u_ji, &pair.r_ij, r2, c.regularisation, &grad_v);
             }
             if S {
                 let m_over_rho = x_m[j] / (rho_i + rho_j);

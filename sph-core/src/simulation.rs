@@ -10,7 +10,7 @@
 
 use crate::eos::EquationOfState;
 use crate::free_surface::{classify_free_surface, SurfaceClass};
-use crate::hooks::{Boundary, HookContext};
+use crate::hooks::{Boundary, BoundaryError, HookContext, HookResult};
 use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
 use crate::math::Vector;
 use crate::neighbours::{CellGrid, GridError, NeighbourList, Periodicity};
@@ -18,6 +18,11 @@ use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch};
 use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
 
+const NO_TERMS: Terms = Terms {
+    momentum: false,
+    continuity: false,
+    shifting: false,
+};
 const SHIFT_ONLY: Terms = Terms {
     momentum: false,
     continuity: false,
@@ -93,6 +98,13 @@ pub enum StepError {
         /// Stable id of the offending particle, where one is to blame.
         id: Option<u64>,
     },
+    /// A boundary rejected the state.
+    Boundary {
+        /// The step that failed.
+        step: u64,
+        /// What the boundary reported.
+        error: BoundaryError,
+    },
     /// A quantity became NaN or infinite.
     NonFinite {
         /// The step that failed.
@@ -111,6 +123,7 @@ impl fmt::Display for StepError {
                 Some(id) => write!(f, "step {step}: particle {id}: {error}"),
                 None => write!(f, "step {step}: {error}"),
             },
+            StepError::Boundary { step, error } => write!(f, "step {step}: {error}"),
             StepError::NonFinite { step, id, quantity } => {
                 write!(
                     f,
@@ -148,6 +161,8 @@ pub struct Simulation<const D: usize> {
     boundaries: Vec<Box<dyn Boundary<D>>>,
     time: f64,
     step: u64,
+    /// The time step of the step in progress (or the last one).
+    dt: f64,
     grid: CellGrid<D>,
     neighbours: NeighbourList<D>,
     permutation: PermutationScratch<D>,
@@ -215,6 +230,7 @@ impl<const D: usize> Simulation<D> {
             boundaries: Vec::new(),
             time: 0.0,
             step: 0,
+            dt: 0.0,
             grid: CellGrid::default(),
             neighbours: NeighbourList::default(),
             permutation: PermutationScratch::default(),
@@ -331,6 +347,7 @@ impl<const D: usize> Simulation<D> {
             self.timers.record(Phase::Integration, start);
             dt
         };
+        self.dt = dt;
         self.drift(0.5 * dt);
         self.kick_density(0.5 * dt);
         self.time += 0.5 * dt;
@@ -338,11 +355,11 @@ impl<const D: usize> Simulation<D> {
         self.kick_velocity(dt);
         self.drift(0.5 * dt);
         self.time += 0.5 * dt;
-        self.call_after_drift();
+        self.call_after_drift()?;
         self.evaluate(false, CONTINUITY_AND_SHIFT)?;
         self.kick_density(0.5 * dt);
         self.apply_equation_of_state();
-        self.shift_and_finish(dt);
+        self.shift_and_finish(dt)?;
         Ok(dt)
     }
 
@@ -352,6 +369,7 @@ impl<const D: usize> Simulation<D> {
     fn step_rk4(&mut self) -> Result<f64, StepError> {
         self.evaluate(true, RATES_ONLY)?;
         let dt = self.time_step();
+        self.dt = dt;
         let mut rk = std::mem::take(&mut self.rk4);
         self.timers
             .time(Phase::Integration, || rk.start(&self.particles, &self.rates));
@@ -372,52 +390,65 @@ impl<const D: usize> Simulation<D> {
         self.rk4 = rk;
         self.time = t0 + dt;
         self.apply_equation_of_state();
-        self.call_after_drift();
+        self.call_after_drift()?;
         if self.parameters.shifting.enabled {
             self.evaluate(false, SHIFT_ONLY)?;
         }
-        self.shift_and_finish(dt);
+        self.shift_and_finish(dt)?;
         self.rates_current = false;
         Ok(dt)
     }
 
     /// The `after_drift` hooks, which must keep the particle count.
-    fn call_after_drift(&mut self) {
+    fn call_after_drift(&mut self) -> Result<(), StepError> {
         let count = self.particles.len();
-        self.call_hooks(|b, p, ctx| b.after_drift(p, ctx));
+        self.call_hooks(|b, p, ctx| b.after_drift(p, ctx))?;
         assert_eq!(
             self.particles.len(),
             count,
             "a boundary added or removed particles in after_drift; do it in after_shifting"
         );
+        Ok(())
     }
 
     /// Shifting, then the `after_shifting` hooks. If those change the
     /// particle count, the continuity of the next leapfrog step is re-evaluated.
-    fn shift_and_finish(&mut self, dt: f64) {
+    fn shift_and_finish(&mut self, dt: f64) -> Result<(), StepError> {
         if self.parameters.shifting.enabled {
             let start = Instant::now();
             self.shift_particles(dt);
             self.timers.record(Phase::Shifting, start);
         }
         let count = self.particles.len();
-        self.call_hooks(|b, p, ctx| b.after_shifting(p, ctx));
+        self.call_hooks(|b, p, ctx| b.after_shifting(p, ctx))?;
         self.rates_current = self.particles.len() == count;
+        Ok(())
     }
 
-    fn call_hooks(&mut self, f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>)) {
+    fn call_hooks(
+        &mut self,
+        f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>) -> HookResult,
+    ) -> Result<(), StepError> {
+        let start = Instant::now();
         let ctx = HookContext {
             time: self.time,
             step: self.step,
             parameters: &self.parameters,
             eos: self.eos,
+            periodicity: &self.periodicity,
+            dt: self.dt,
+            terms: NO_TERMS,
         };
-        let (boundaries, particles, timers) = (&mut self.boundaries, &mut self.particles, &mut self.timers);
-        timers.time(Phase::Boundaries, || {
-            for b in boundaries.iter_mut() {
-                f(b.as_mut(), particles, &ctx);
-            }
-        });
+        let (boundaries, particles) = (&mut self.boundaries, &mut self.particles);
+        let result = boundaries
+            .iter_mut()
+            .try_for_each(|b| f(b.as_mut(), particles, &ctx))
+            .map_err(|error| StepError::Boundary {
+                step: ctx.step,
+                error,
+            });
+        self.timers.record(Phase::Boundaries, start);
+        result
     }
 
     /// One rate evaluation of `terms` at the current state (module doc).
@@ -429,19 +460,28 @@ impl<const D: usize> Simulation<D> {
             KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort)?,
             KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort)?,
         }
+        self.sync_viscous_velocity();
+        let start = Instant::now();
         let ctx = HookContext {
             time: self.time,
             step: self.step,
             parameters: &self.parameters,
             eos: self.eos,
+            periodicity: &self.periodicity,
+            dt: self.dt,
+            terms,
         };
         let (boundaries, particles, neighbours) =
             (&mut self.boundaries, &mut self.particles, &self.neighbours);
-        self.timers.time(Phase::Boundaries, || {
-            for b in boundaries.iter_mut() {
-                b.before_rates(particles, neighbours, &ctx);
-            }
-        });
+        let result = boundaries
+            .iter_mut()
+            .try_for_each(|b| b.before_rates(particles, neighbours, &ctx))
+            .map_err(|error| StepError::Boundary {
+                step: ctx.step,
+                error,
+            });
+        self.timers.record(Phase::Boundaries, start);
+        result?;
         let terms = Terms {
             shifting: terms.shifting && self.parameters.shifting.enabled,
             ..terms
@@ -628,6 +668,26 @@ impl<const D: usize> Simulation<D> {
                 *u = u_new;
                 *pr = p_new;
                 *rho = eos.density(p_new);
+            });
+    }
+
+    /// Integrated particles show their own velocity to the viscous term;
+    /// boundaries set that of their wall particles in `before_rates`.
+    fn sync_viscous_velocity(&mut self) {
+        let Particles {
+            velocity,
+            viscous_velocity,
+            kind,
+            ..
+        } = &mut self.particles;
+        viscous_velocity
+            .par_iter_mut()
+            .zip(velocity.par_iter())
+            .enumerate()
+            .for_each(|(i, (v, u))| {
+                if kind[i].is_integrated() {
+                    *v = *u;
+                }
             });
     }
 

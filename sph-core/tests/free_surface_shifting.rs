@@ -28,6 +28,7 @@ fn layer_thickness_after_shifting(detect_surface: bool) -> (f64, f64) {
             pressure: 0.0,
             mass: 1000.0 * dx * dx,
             kind: ParticleKind::Fluid,
+            group: 0,
         });
     }
     let thickness = |p: &Particles<2>| {

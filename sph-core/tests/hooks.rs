@@ -15,15 +15,18 @@ impl Boundary<2> for Recorder {
     fn name(&self) -> &str {
         "recorder"
     }
-    fn before_rates(&mut self, p: &mut Particles<2>, n: &NeighbourList<2>, _: &HookContext<2>) {
+    fn before_rates(&mut self, p: &mut Particles<2>, n: &NeighbourList<2>, _: &HookContext<2>) -> HookResult {
         assert_eq!(n.len(), p.len(), "the pair list matches the particles");
         self.log.lock().unwrap().push("before_rates");
+        Ok(())
     }
-    fn after_drift(&mut self, _: &mut Particles<2>, _: &HookContext<2>) {
+    fn after_drift(&mut self, _: &mut Particles<2>, _: &HookContext<2>) -> HookResult {
         self.log.lock().unwrap().push("after_drift");
+        Ok(())
     }
-    fn after_shifting(&mut self, _: &mut Particles<2>, _: &HookContext<2>) {
+    fn after_shifting(&mut self, _: &mut Particles<2>, _: &HookContext<2>) -> HookResult {
         self.log.lock().unwrap().push("after_shifting");
+        Ok(())
     }
 }
 
@@ -72,7 +75,7 @@ impl Boundary<2> for Recycler {
     fn name(&self) -> &str {
         "recycler"
     }
-    fn after_shifting(&mut self, p: &mut Particles<2>, _: &HookContext<2>) {
+    fn after_shifting(&mut self, p: &mut Particles<2>, _: &HookContext<2>) -> HookResult {
         let last = (0..p.len())
             .max_by(|&a, &b| p.position[a].x.total_cmp(&p.position[b].x))
             .unwrap();
@@ -80,6 +83,7 @@ impl Boundary<2> for Recycler {
         p.swap_remove(last);
         clone.position = Vector::<2>::new(0.01, 0.5);
         p.push(clone);
+        Ok(())
     }
 }
 
@@ -96,4 +100,40 @@ fn particles_added_and_removed_after_shifting_are_taken_into_the_next_step() {
     }
     let max_id = *sim.particles().id.iter().max().unwrap();
     assert_eq!(max_id as usize, n + 4, "five new ids, none reused");
+}
+
+/// Fails in `after_shifting` at its third call.
+struct Failing {
+    calls: u32,
+}
+
+impl Boundary<2> for Failing {
+    fn name(&self) -> &str {
+        "failing"
+    }
+    fn after_shifting(&mut self, p: &mut Particles<2>, _: &HookContext<2>) -> HookResult {
+        self.calls += 1;
+        if self.calls < 3 {
+            return Ok(());
+        }
+        Err(BoundaryError {
+            boundary: self.name().into(),
+            id: Some(p.id[0]),
+            message: "made to fail".into(),
+        })
+    }
+}
+
+#[test]
+fn a_boundary_error_stops_the_step_and_names_the_step_and_particle() {
+    let dx = 0.05;
+    let (particles, periodic) = common::box_at_rest::<2>(1.0, dx, 0.0, 1);
+    let mut sim = Simulation::new(particles, Parameters::<2>::new(dx, 10.0, 1.0, 1.0), periodic).unwrap();
+    sim.add_boundary(Box::new(Failing { calls: 0 }));
+    sim.step().unwrap();
+    sim.step().unwrap();
+    let err = sim.step().unwrap_err();
+    let text = err.to_string();
+    assert!(text.starts_with("step 2: failing: particle "), "{text}");
+    assert!(text.ends_with("made to fail"), "{text}");
 }

@@ -26,6 +26,7 @@ pub fn box_at_rest<const D: usize>(
             pressure: 0.0,
             mass: 1000.0 * dx.powi(D as i32),
             kind: ParticleKind::Fluid,
+            group: 0,
         });
     }
     (particles, Periodicity::all(Vector::zeros(), Vector::repeat(side)))

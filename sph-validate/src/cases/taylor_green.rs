@@ -107,6 +107,7 @@ impl TaylorGreen {
                 pressure: 0.0,
                 mass: density * dx * dx,
                 kind: ParticleKind::Fluid,
+                group: 0,
             });
         }
         particles
