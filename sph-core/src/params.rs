@@ -7,6 +7,7 @@
 
 use crate::kernel::KernelChoice;
 use crate::math::Vector;
+use crate::momentum::ViscousTerm;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -25,8 +26,8 @@ impl IntegratorChoice {
     /// The default Courant number of Eq. 5 (Δt_c = CFL·h/c0) for this
     /// integrator, from the stability search of `sph-validate cfl` on the
     /// Taylor–Green vortex (README, "Time step"): the leapfrog goes unstable
-    /// between CFL 1.5 and 1.8, so 1.0 keeps a third in reserve; RK4 stays
-    /// stable beyond 3 and takes the paper's (and δ⁺-SPH's) 1.5.
+    /// between CFL 1.52 and 1.59, so 1.0 keeps a third in reserve; RK4 between
+    /// 2.69 and 2.75, and takes the paper's (and δ⁺-SPH's) 1.5.
     pub fn default_cfl(self) -> f64 {
         match self {
             IntegratorChoice::Leapfrog => 1.0,
@@ -112,6 +113,11 @@ pub struct Parameters<const D: usize> {
     /// the paper's equation of state.
     #[serde(default)]
     pub background_pressure: f64,
+    /// The viscous operator. Default Morris et al. (1997), which a lattice
+    /// integrates to 0.1 % where the paper's Monaghan–Gingold form is 4 % off
+    /// ([`crate::momentum`]).
+    #[serde(default)]
+    pub viscous_term: ViscousTerm,
     /// Body force per unit mass F (m/s²). Default zero.
     #[serde(default = "Vector::zeros")]
     pub body_force: Vector<D>,
@@ -188,6 +194,7 @@ impl<const D: usize> Parameters<D> {
             smoothing_ratio: default_smoothing_ratio(),
             reference_density: default_density(),
             background_pressure: 0.0,
+            viscous_term: ViscousTerm::default(),
             body_force: Vector::zeros(),
             density_diffusion: default_delta(),
             shifting: ShiftingParameters::default(),
@@ -211,6 +218,11 @@ impl<const D: usize> Parameters<D> {
     /// Mach number Ma = U/c0.
     pub fn mach_number(&self) -> f64 {
         self.reference_velocity / self.sound_speed
+    }
+
+    /// η² = 0.001 Δx², the regularisation of the viscous term ([`crate::momentum`]).
+    pub fn viscous_regularisation(&self) -> f64 {
+        1e-3 * self.particle_spacing * self.particle_spacing
     }
 
     /// Kinematic viscosity ν = μ/ρ0.

@@ -9,7 +9,7 @@
 
 use crate::continuity_delta::ContinuitySums;
 use crate::math::Vector;
-use crate::momentum::MomentumSums;
+use crate::momentum::{MomentumSums, ViscousTerm};
 use crate::neighbours::NeighbourList;
 use crate::particles::Particles;
 use crate::renormalisation::Renormalised;
@@ -41,8 +41,10 @@ pub struct RateConstants<const D: usize> {
     pub diffusion_scale: f64,
     /// Dynamic viscosity μ.
     pub viscosity: f64,
-    /// 0.01 h², the regularisation of π_ij.
+    /// η² of the viscous term ([`crate::momentum`]).
     pub regularisation: f64,
+    /// The viscous operator.
+    pub viscous_term: ViscousTerm,
     /// Body force per unit mass F.
     pub body_force: Vector<D>,
     /// 1/W(Δx) of the shifting law.
@@ -179,7 +181,14 @@ impl<const D: usize> Pass<'_, D> {
             if M {
                 momentum.add_pressure(p_i, x_p[j], &grad_v);
                 let shear_u_ji = particles.viscous_velocity[j] - u_i;
-                momentum.add_viscous(&shear_u_ji, &pair.r_ij, r2, c.regularisation, &grad_v);
+                momentum.add_viscous(
+                    c.viscous_term,
+                    &shear_u_ji,
+                    &pair.r_ij,
+                    r2,
+                    c.regularisation,
+                    &grad_v,
+                );
             }
             if S {
                 let m_over_rho = x_m[j] / (rho_i + rho_j);

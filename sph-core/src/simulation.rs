@@ -564,7 +564,8 @@ impl<const D: usize> Simulation<D> {
         RateConstants {
             diffusion_scale: p.density_diffusion * h * p.sound_speed,
             viscosity: p.dynamic_viscosity,
-            regularisation: 0.01 * h * h,
+            regularisation: p.viscous_regularisation(),
+            viscous_term: p.viscous_term,
             body_force: p.body_force,
             inv_w_dx: 1.0 / w_dx,
         }

@@ -85,6 +85,10 @@ pub fn layer_count(spacing: f64, depth: f64) -> usize {
 /// and each stands for the area (L/n)·Δx of its strip of the layer. A curve
 /// that leaves the window starts and ends half a spacing from its edge, like
 /// a lattice aligned with the window.
+///
+/// Every face of the solid inside the window gets layers: a wall must be at
+/// least 2 × `depth` thick there, or the layers of its far face mix with
+/// those of the near one; cut the window to the near faces.
 pub fn wall_layers(
     solid: &dyn Implicit<2>,
     window: &Aabb<2>,

@@ -202,7 +202,7 @@ pub struct TaylorGreenCase;
 pub static CASE: TaylorGreenCase = TaylorGreenCase;
 
 /// The tolerance on max |E/E_exact − 1|: 3 % at 100² particles. The measured
-/// errors with the default numerics are 17 % at 50², 2.6 % at 100²; the
+/// errors with the default numerics are 20 % at 50², 1.9 % at 100²; the
 /// paper level (200²) keeps the same bound, which the convergence clears.
 const ENERGY_TOLERANCE: f64 = 0.03;
 

@@ -1,0 +1,351 @@
+//! The generalized wall boundary of Adami, Hu & Adams (2012) and the force
+//! on a body (Marrone et al. 2013).
+//!
+//! Before every rate evaluation each wall particle w takes, from its fluid
+//! neighbours f (every integrated particle: fluid and buffers),
+//!
+//!   ũ_w = Σ_f u_f W_wf / Σ_f W_wf,
+//!   p_w = [Σ_f p_f W_wf + (F − a_w)·Σ_f ρ_f r_wf W_wf] / Σ_f W_wf,  r_wf = r_w − r_f,
+//!
+//! (Adami et al. 2012, Eq. 27–28), its density from the inverse equation of
+//! state, and the velocities it shows its neighbours:
+//! - no-slip: u_wall in continuity, a ghost velocity in the viscous term
+//!   (Adami's is 2u_wall − ũ_w, Eq. 23; see the decision below);
+//! - free-slip (v = 0, ∂u/∂n = 0 on the wall): the mirror image of ũ_w about
+//!   the wall, ũ_w − 2((ũ_w − u_wall)·n) n, in the viscous term, so the
+//!   tangential shear vanishes and the normal velocity is reflected; and the
+//!   fluid's tangential velocity with the wall's normal velocity in
+//!   continuity, so that only normal flow compresses.
+//!
+//! Decision: the no-slip ghost velocity is not Adami's 2u_wall − ũ_w but the
+//! continuation to the wall particle's depth of a weighted least-squares fit
+//! u = u_wall + α s + β s² of its fluid neighbours, s their distance from the
+//! surface along the wall normal. Adami's Shepard average ũ_w stands for
+//! the fluid at its neighbours' mean position, about one Δx from the wall
+//! whatever the depth of the wall particle, so deep layers mirror too little
+//! velocity and the wall slips (the first fluid row of a Poiseuille flow at
+//! 20 particles across ran 13 % fast); mirroring a linear fit instead flips
+//! the profile's curvature inside the wall and slips as much. The quadratic
+//! through u_wall is exact for Couette and Poiseuille profiles and imposes
+//! u = u_wall on the surface itself.
+//!
+//! A wall particle with no fluid neighbour keeps the reference state.
+
+use sph_core::prelude::*;
+use sph_geometry::{Implicit, WallParticle};
+use std::sync::{Arc, Mutex};
+
+/// What a wall imposes on the tangential flow.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum WallCondition {
+    /// u = u_wall on the wall.
+    NoSlip,
+    /// No shear and no normal flow: v·n = u_wall·n, ∂u_t/∂n = 0.
+    FreeSlip,
+}
+
+/// The pressure and viscous forces on a body at one momentum evaluation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceSample<const D: usize> {
+    /// Simulated time of the evaluation (s).
+    pub time: f64,
+    /// Pressure part of the force on the body (N per unit length in 2D).
+    pub pressure: Vector<D>,
+    /// Viscous part of the force on the body.
+    pub viscous: Vector<D>,
+}
+
+impl<const D: usize> ForceSample<D> {
+    /// Pressure and viscous parts together.
+    pub fn total(&self) -> Vector<D> {
+        self.pressure + self.viscous
+    }
+}
+
+/// The force history of a wall, shared with whoever reads it during the run.
+pub type ForceHistory<const D: usize> = Arc<Mutex<Vec<ForceSample<D>>>>;
+
+/// A wall: the particles of one `group` inside an implicit `solid`.
+pub struct Wall<const D: usize> {
+    name: String,
+    group: u32,
+    solid: Box<dyn Implicit<D>>,
+    condition: WallCondition,
+    velocity: Vector<D>,
+    forces: Option<ForceHistory<D>>,
+    /// (slot, p_w, no-slip ghost velocity, ũ_w) of the last extrapolation,
+    /// reused between calls.
+    scratch: Vec<(usize, f64, Vector<D>, Vector<D>)>,
+}
+
+impl<const D: usize> Wall<D> {
+    /// A fixed wall of the particles in `group`, which lie inside `solid`.
+    pub fn new(name: &str, group: u32, solid: Box<dyn Implicit<D>>, condition: WallCondition) -> Self {
+        Self {
+            name: name.to_string(),
+            group,
+            solid,
+            condition,
+            velocity: Vector::zeros(),
+            forces: None,
+            scratch: Vec::new(),
+        }
+    }
+
+    /// The wall moving at the constant `velocity` (its particles are carried
+    /// along; a wall moving along itself in a periodic channel stays in place).
+    pub fn moving(mut self, velocity: Vector<D>) -> Self {
+        self.velocity = velocity;
+        self
+    }
+
+    /// Records the force the fluid exerts on the wall at every momentum
+    /// evaluation, and returns the history to read it from.
+    pub fn record_forces(&mut self) -> ForceHistory<D> {
+        let history = Arc::new(Mutex::new(Vec::new()));
+        self.forces = Some(history.clone());
+        history
+    }
+
+    /// The wall's particle group.
+    pub fn group(&self) -> u32 {
+        self.group
+    }
+
+    /// Integrated particles inside the solid: (id, position) of each.
+    pub fn particles_inside(&self, particles: &Particles<D>) -> Vec<(u64, Vector<D>)> {
+        (0..particles.len())
+            .filter(|&i| {
+                particles.kind[i].is_integrated() && self.solid.distance(&particles.position[i]) < 0.0
+            })
+            .map(|i| (particles.id[i], particles.position[i]))
+            .collect()
+    }
+
+    /// Eq. 27–28 of Adami et al. (2012) for every particle of the wall, with
+    /// the ghost velocity taken at the wall particle's mirror image.
+    fn extrapolate(
+        &mut self,
+        particles: &mut Particles<D>,
+        neighbours: &NeighbourList<D>,
+        ctx: &HookContext<D>,
+    ) {
+        let body_force = ctx.parameters.body_force;
+        let (group, u_wall, solid) = (self.group, self.velocity, &self.solid);
+        let p = &*particles;
+        self.scratch.clear();
+        self.scratch.extend(
+            (0..p.len())
+                .filter(|&w| p.kind[w] == ParticleKind::Wall && p.group[w] == group)
+                .map(|w| {
+                    let x = p.position[w];
+                    let (normal, depth) = (solid.gradient(&x), -solid.distance(&x));
+                    let fit = FluidFit::gather(p, neighbours, w, &normal, depth, &u_wall);
+                    if fit.weight > 0.0 {
+                        // a_w = 0: the wall moves at constant velocity.
+                        let pressure = (fit.pressure + body_force.dot(&fit.density_offset)) / fit.weight;
+                        (
+                            w,
+                            pressure,
+                            fit.ghost_velocity(depth, &u_wall),
+                            fit.velocity / fit.weight,
+                        )
+                    } else {
+                        (w, ctx.eos.pressure(ctx.eos.reference_density), u_wall, u_wall)
+                    }
+                }),
+        );
+        for &(w, pressure, ghost, u_tilde) in &self.scratch {
+            particles.pressure[w] = pressure;
+            particles.density[w] = ctx.eos.density(pressure);
+            let (continuity, viscous) = match self.condition {
+                WallCondition::NoSlip => (u_wall, ghost),
+                WallCondition::FreeSlip => {
+                    // The fluid's mean velocity: keep its tangential part,
+                    // reflect its normal part.
+                    let n = self.solid.gradient(&particles.position[w]);
+                    let relative = u_tilde - u_wall;
+                    let normal = n * relative.dot(&n);
+                    (u_wall + relative - normal, u_tilde - normal * 2.0)
+                }
+            };
+            particles.velocity[w] = continuity;
+            particles.viscous_velocity[w] = viscous;
+        }
+    }
+
+    /// The force on the wall: minus the pressure and viscous contributions
+    /// of its particles to the fluid's momentum (Marrone et al. 2013), summed
+    /// in slot order.
+    fn measure_force(
+        &self,
+        particles: &Particles<D>,
+        neighbours: &NeighbourList<D>,
+        ctx: &HookContext<D>,
+    ) -> ForceSample<D> {
+        let prm = ctx.parameters;
+        let eta2 = prm.viscous_regularisation();
+        let (mut pressure, mut viscous) = (Vector::<D>::zeros(), Vector::<D>::zeros());
+        for &(w, ..) in &self.scratch {
+            let v_w = particles.mass[w] / particles.density[w];
+            for pair in neighbours.of(w) {
+                let f = pair.j as usize;
+                if !particles.kind[f].is_integrated() {
+                    continue;
+                }
+                // Seen from the fluid particle f: ∇_f W_fw = −∇_w W_wf, r_wf = r_ij of this pair.
+                let grad_v = -pair.grad_w * v_w;
+                let m_over_rho = particles.mass[f] / particles.density[f];
+                pressure += grad_v * (m_over_rho * (particles.pressure[f] + particles.pressure[w]));
+                // The viscous term of the rates with i = f, j = w: r_fw = −r_ij.
+                let u_wf = particles.viscous_velocity[w] - particles.velocity[f];
+                let r2 = pair.distance * pair.distance;
+                let laplacian = prm.viscous_term.pair(&u_wf, &(-pair.r_ij), r2, eta2, &grad_v);
+                viscous -= laplacian * (prm.dynamic_viscosity * m_over_rho);
+            }
+        }
+        ForceSample {
+            time: ctx.time,
+            pressure,
+            viscous,
+        }
+    }
+}
+
+impl<const D: usize> Boundary<D> for Wall<D> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn before_rates(
+        &mut self,
+        particles: &mut Particles<D>,
+        neighbours: &NeighbourList<D>,
+        ctx: &HookContext<D>,
+    ) -> HookResult {
+        self.extrapolate(particles, neighbours, ctx);
+        if let (true, Some(history)) = (ctx.terms.momentum, &self.forces) {
+            let sample = self.measure_force(particles, neighbours, ctx);
+            history.lock().expect("force history lock").push(sample);
+        }
+        Ok(())
+    }
+
+    fn after_drift(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
+        if self.velocity != Vector::<D>::zeros() {
+            for i in 0..particles.len() {
+                if particles.kind[i] == ParticleKind::Wall && particles.group[i] == self.group {
+                    particles.position[i] += self.velocity * ctx.dt;
+                    ctx.periodicity.wrap(&mut particles.position[i]);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn after_shifting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
+        match self.particles_inside(particles).first() {
+            None => Ok(()),
+            Some(&(id, x)) => Err(BoundaryError {
+                boundary: self.name.clone(),
+                id: Some(id),
+                message: format!(
+                    "entered the solid at {:?} (signed distance {:.3e}) at t = {:.6}",
+                    x.as_slice(),
+                    self.solid.distance(&x),
+                    ctx.time
+                ),
+            }),
+        }
+    }
+}
+
+/// The kernel-weighted sums of one wall particle's fluid neighbours, with
+/// s = the signed distance of a neighbour from the wall surface along the
+/// wall particle's normal (s = −d_w + n·(r_f − r_w)).
+struct FluidFit<const D: usize> {
+    /// Σ W.
+    weight: f64,
+    /// Σ p W.
+    pressure: f64,
+    /// Σ ρ r_wf W.
+    density_offset: Vector<D>,
+    /// Σ u W.
+    velocity: Vector<D>,
+    /// Σ s² W, Σ s³ W, Σ s⁴ W.
+    moments: [f64; 3],
+    /// Σ s (u − u_wall) W and Σ s² (u − u_wall) W.
+    velocity_moments: [Vector<D>; 2],
+}
+
+impl<const D: usize> FluidFit<D> {
+    fn gather(
+        p: &Particles<D>,
+        neighbours: &NeighbourList<D>,
+        w: usize,
+        normal: &Vector<D>,
+        depth: f64,
+        u_wall: &Vector<D>,
+    ) -> Self {
+        let mut fit = Self {
+            weight: 0.0,
+            pressure: 0.0,
+            density_offset: Vector::zeros(),
+            velocity: Vector::zeros(),
+            moments: [0.0; 3],
+            velocity_moments: [Vector::zeros(); 2],
+        };
+        for pair in neighbours.of(w) {
+            let f = pair.j as usize;
+            if !p.kind[f].is_integrated() {
+                continue;
+            }
+            let (wf, u) = (pair.w, p.velocity[f]);
+            fit.weight += wf;
+            fit.pressure += p.pressure[f] * wf;
+            fit.density_offset += pair.r_ij * (p.density[f] * wf);
+            fit.velocity += u * wf;
+            let s = normal.dot(&(-pair.r_ij)) - depth;
+            let s2 = s * s;
+            fit.moments[0] += s2 * wf;
+            fit.moments[1] += s2 * s * wf;
+            fit.moments[2] += s2 * s2 * wf;
+            fit.velocity_moments[0] += (u - u_wall) * (s * wf);
+            fit.velocity_moments[1] += (u - u_wall) * (s2 * wf);
+        }
+        fit
+    }
+
+    /// The no-slip ghost velocity at depth d: the weighted least-squares fit
+    /// u = u_wall + α s + β s² continued to s = −d, i.e. u_wall − α d + β d².
+    /// Where the neighbours span too few distances for a curvature (one row of
+    /// fluid), β = 0.
+    fn ghost_velocity(&self, depth: f64, u_wall: &Vector<D>) -> Vector<D> {
+        let [m2, m3, m4] = self.moments;
+        let [b1, b2] = self.velocity_moments;
+        let det = m2 * m4 - m3 * m3;
+        let (alpha, beta) = if det > 1e-6 * m2 * m4 {
+            ((b1 * m4 - b2 * m3) / det, (b2 * m2 - b1 * m3) / det)
+        } else {
+            (b1 / m2, Vector::zeros())
+        };
+        u_wall - alpha * depth + beta * (depth * depth)
+    }
+}
+
+/// Wall particles of `group` at the reference density from generated positions.
+pub fn wall_particles<const D: usize>(
+    generated: &[WallParticle<D>],
+    group: u32,
+    reference_density: f64,
+) -> impl Iterator<Item = Particle<D>> + '_ {
+    generated.iter().map(move |w| Particle {
+        position: w.position,
+        velocity: Vector::zeros(),
+        density: reference_density,
+        pressure: 0.0,
+        mass: reference_density * w.volume,
+        kind: ParticleKind::Wall,
+        group,
+    })
+}

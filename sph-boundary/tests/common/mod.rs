@@ -1,0 +1,95 @@
+//! Scenes for the wall tests: fluid and walls generated from implicit solids.
+
+#![allow(dead_code)]
+
+use sph_boundary::{wall_particles, Wall, WallCondition};
+use sph_core::prelude::*;
+use sph_geometry::{wall_layers, Aabb, FluidParticle, Implicit, Point};
+
+/// One wall of a scene: its solid, condition and (optional) velocity.
+pub struct WallSpec {
+    pub solid: Box<dyn Implicit<2>>,
+    pub condition: WallCondition,
+    pub velocity: Vector<2>,
+}
+
+/// Builds a simulation of `fluid` (with `density(x)` as initial density and
+/// `velocity(x)` as initial velocity) and `walls`, whose particles are
+/// generated inside `window` to the depth of the kernel support. Returns the
+/// simulation and the walls' groups (1, 2, …).
+pub fn simulation(
+    fluid: &[FluidParticle<2>],
+    density: impl Fn(&Point<2>) -> f64,
+    velocity: impl Fn(&Point<2>) -> Vector<2>,
+    walls: Vec<WallSpec>,
+    window: &Aabb<2>,
+    parameters: Parameters<2>,
+    periodicity: Periodicity<2>,
+) -> (Simulation<2>, Vec<Wall<2>>) {
+    let mut particles = Particles::new();
+    for f in fluid {
+        let rho = density(&f.position);
+        particles.push(Particle {
+            position: f.position,
+            velocity: velocity(&f.position),
+            density: rho,
+            pressure: 0.0,
+            mass: rho * f.volume,
+            kind: ParticleKind::Fluid,
+            group: 0,
+        });
+    }
+    let mut built = Vec::new();
+    for (k, spec) in walls.into_iter().enumerate() {
+        let group = k as u32 + 1;
+        let generated = wall_layers(
+            spec.solid.as_ref(),
+            window,
+            parameters.particle_spacing,
+            parameters.support_radius(),
+        );
+        for p in wall_particles(&generated, group, parameters.reference_density) {
+            particles.push(Particle {
+                velocity: spec.velocity,
+                ..p
+            });
+        }
+        built.push(
+            Wall::new(&format!("wall {group}"), group, spec.solid, spec.condition).moving(spec.velocity),
+        );
+    }
+    let sim = Simulation::new(particles, parameters, periodicity).expect("valid scene");
+    (sim, built)
+}
+
+/// Mean of `value` over the fluid particles in each horizontal row of
+/// height `dx` starting at y = 0: (mean y, mean value) per row.
+pub fn row_means(p: &Particles<2>, dx: f64, rows: usize, value: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
+    let mut sums = vec![(0.0, 0.0, 0usize); rows];
+    for i in 0..p.len() {
+        if p.kind[i] != ParticleKind::Fluid {
+            continue;
+        }
+        let row = (p.position[i].y / dx).floor();
+        if row >= 0.0 && (row as usize) < rows {
+            let s = &mut sums[row as usize];
+            s.0 += p.position[i].y;
+            s.1 += value(i);
+            s.2 += 1;
+        }
+    }
+    sums.into_iter()
+        .filter(|s| s.2 > 0)
+        .map(|(y, v, n)| (y / n as f64, v / n as f64))
+        .collect()
+}
+
+/// Relative L2 distance between measured and exact row values.
+pub fn relative_l2(rows: &[(f64, f64)], exact: impl Fn(f64) -> f64) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for &(y, v) in rows {
+        num += (v - exact(y)).powi(2);
+        den += exact(y).powi(2);
+    }
+    (num / den).sqrt()
+}
