@@ -76,6 +76,8 @@ pub struct Wall<const D: usize> {
     /// (slot, p_w, no-slip ghost velocity, ũ_w) of the last extrapolation,
     /// reused between calls.
     scratch: Vec<(usize, f64, Vector<D>, Vector<D>)>,
+    /// Slots of the fluid particles within R of the wall.
+    near: Vec<usize>,
 }
 
 impl<const D: usize> Wall<D> {
@@ -89,6 +91,7 @@ impl<const D: usize> Wall<D> {
             velocity: Vector::zeros(),
             forces: None,
             scratch: Vec::new(),
+            near: Vec::new(),
         }
     }
 
@@ -174,6 +177,33 @@ impl<const D: usize> Wall<D> {
         }
     }
 
+    /// Shifting never moves a fluid particle within R of the wall towards it.
+    ///
+    /// Decision: shifting moves particles towards lower particle
+    /// concentration, and the wall particles around a concave corner of the
+    /// fluid are a little sparser than a lattice would be; with nothing in
+    /// the generalized wall condition pushing back, the corner particle of a
+    /// hydrostatic tank crept into the wall after 1600 steps. The tangential
+    /// part of its shift and the part away from the wall stay.
+    fn forbid_shifting_inwards(&mut self, particles: &mut Particles<D>, neighbours: &NeighbourList<D>) {
+        self.near.clear();
+        for &(w, ..) in &self.scratch {
+            self.near.extend(
+                neighbours
+                    .of(w)
+                    .iter()
+                    .map(|pair| pair.j as usize)
+                    .filter(|&f| particles.kind[f].is_shifted()),
+            );
+        }
+        self.near.sort_unstable();
+        self.near.dedup();
+        for &f in &self.near {
+            let n = self.solid.gradient(&particles.position[f]);
+            particles.shift_constraint[f] = ShiftConstraint::NoInflow(n);
+        }
+    }
+
     /// The force on the wall: minus the pressure and viscous contributions
     /// of its particles to the fluid's momentum (Marrone et al. 2013), summed
     /// in slot order.
@@ -224,6 +254,7 @@ impl<const D: usize> Boundary<D> for Wall<D> {
         ctx: &HookContext<D>,
     ) -> HookResult {
         self.extrapolate(particles, neighbours, ctx);
+        self.forbid_shifting_inwards(particles, neighbours);
         if let (true, Some(history)) = (ctx.terms.momentum, &self.forces) {
             let sample = self.measure_force(particles, neighbours, ctx);
             history.lock().expect("force history lock").push(sample);

@@ -61,7 +61,7 @@ pub mod prelude {
     pub use crate::math::{Matrix, Vector};
     pub use crate::neighbours::{NeighbourList, Periodicity};
     pub use crate::params::{FreeSurfaceParameters, IntegratorChoice, Parameters, ShiftingParameters};
-    pub use crate::particles::{Particle, ParticleKind, Particles};
+    pub use crate::particles::{Particle, ParticleKind, Particles, ShiftConstraint};
     pub use crate::rates::Terms;
     pub use crate::simulation::{SetupError, Simulation, StepError, StepReport};
 }

@@ -47,6 +47,31 @@ impl ParticleKind {
     }
 }
 
+/// How a boundary restricts the shift of a particle near it.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
+pub enum ShiftConstraint<const D: usize> {
+    /// Shifted freely.
+    #[default]
+    Free,
+    /// Never shifted towards the solid with outward unit normal n: the part
+    /// of δr along −n is removed (next to a wall).
+    NoInflow(Vector<D>),
+    /// Shifted only perpendicular to the unit vector n (along a buffer's threshold).
+    Tangential(Vector<D>),
+}
+
+impl<const D: usize> ShiftConstraint<D> {
+    /// The shift `dr` with the constraint applied.
+    #[inline]
+    pub fn apply(&self, dr: Vector<D>) -> Vector<D> {
+        match self {
+            ShiftConstraint::Free => dr,
+            ShiftConstraint::NoInflow(n) => dr - n * dr.dot(n).min(0.0),
+            ShiftConstraint::Tangential(n) => dr - n * dr.dot(n),
+        }
+    }
+}
+
 /// The state of one particle, used to add particles.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Particle<const D: usize> {
@@ -89,6 +114,10 @@ pub struct Particles<const D: usize> {
     /// rate evaluation); for a wall particle, the ghost velocity its boundary
     /// sets (2u_wall − ũ for no-slip, Adami et al. 2012).
     pub viscous_velocity: Vec<Vector<D>>,
+    /// A restriction of the particle's shift (Eq. 6) set by a boundary in
+    /// `before_rates` (the core resets it to none for integrated particles
+    /// before every rate evaluation).
+    pub shift_constraint: Vec<ShiftConstraint<D>>,
     /// Stable identifiers: unchanged by sorting and removal, never reused.
     pub id: Vec<u64>,
     next_id: u64,
@@ -106,6 +135,7 @@ impl<const D: usize> Particles<D> {
             kind: Vec::new(),
             group: Vec::new(),
             viscous_velocity: Vec::new(),
+            shift_constraint: Vec::new(),
             id: Vec::new(),
             next_id: 0,
         }
@@ -134,6 +164,7 @@ impl<const D: usize> Particles<D> {
             kind,
             group,
             viscous_velocity,
+            shift_constraint,
             id,
             next_id,
         } = self;
@@ -145,6 +176,7 @@ impl<const D: usize> Particles<D> {
         kind.push(p.kind);
         group.push(p.group);
         viscous_velocity.push(p.velocity);
+        shift_constraint.push(ShiftConstraint::Free);
         id.push(*next_id);
         *next_id += 1;
         *next_id - 1
@@ -174,6 +206,7 @@ impl<const D: usize> Particles<D> {
             kind,
             group,
             viscous_velocity,
+            shift_constraint,
             id,
             next_id: _,
         } = self;
@@ -185,6 +218,7 @@ impl<const D: usize> Particles<D> {
         kind.swap_remove(i);
         group.swap_remove(i);
         viscous_velocity.swap_remove(i);
+        shift_constraint.swap_remove(i);
         id.swap_remove(i);
     }
 
@@ -203,6 +237,7 @@ impl<const D: usize> Particles<D> {
             kind,
             group,
             viscous_velocity,
+            shift_constraint,
             id,
             next_id: _,
         } = self;
@@ -214,6 +249,7 @@ impl<const D: usize> Particles<D> {
         gather(kind, &mut scratch.kinds, order);
         gather(group, &mut scratch.groups, order);
         gather(viscous_velocity, &mut scratch.vectors, order);
+        gather(shift_constraint, &mut scratch.constraints, order);
         gather(id, &mut scratch.ids, order);
     }
 
@@ -230,6 +266,7 @@ pub struct PermutationScratch<const D: usize> {
     scalars: Vec<f64>,
     kinds: Vec<ParticleKind>,
     groups: Vec<u32>,
+    constraints: Vec<ShiftConstraint<D>>,
     ids: Vec<u64>,
 }
 
@@ -267,6 +304,23 @@ mod tests {
         for i in 0..p.len() {
             assert_eq!(p.get(i), tagged(p.id[i] as usize), "slot {i} holds mixed fields");
         }
+    }
+
+    #[test]
+    fn shift_constraints_remove_the_forbidden_part() {
+        let n = Vector::<2>::new(0.0, 1.0);
+        let into_wall = Vector::<2>::new(0.3, -0.2);
+        assert_eq!(ShiftConstraint::Free.apply(into_wall), into_wall);
+        assert_eq!(
+            ShiftConstraint::NoInflow(n).apply(into_wall),
+            Vector::<2>::new(0.3, 0.0)
+        );
+        let away = Vector::<2>::new(0.3, 0.2);
+        assert_eq!(ShiftConstraint::NoInflow(n).apply(away), away);
+        assert_eq!(
+            ShiftConstraint::Tangential(n).apply(away),
+            Vector::<2>::new(0.3, 0.0)
+        );
     }
 
     #[test]

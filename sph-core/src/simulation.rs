@@ -15,7 +15,7 @@ use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKern
 use crate::math::Vector;
 use crate::neighbours::{CellGrid, GridError, NeighbourList, Periodicity};
 use crate::params::{IntegratorChoice, ParameterError, Parameters};
-use crate::particles::{Particles, PermutationScratch};
+use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
 use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
 
 const NO_TERMS: Terms = Terms {
@@ -460,7 +460,7 @@ impl<const D: usize> Simulation<D> {
             KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort)?,
             KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort)?,
         }
-        self.sync_viscous_velocity();
+        self.reset_boundary_fields();
         let start = Instant::now();
         let ctx = HookContext {
             time: self.time,
@@ -646,6 +646,7 @@ impl<const D: usize> Simulation<D> {
             density,
             pressure,
             kind,
+            shift_constraint: constraint,
             ..
         } = &mut self.particles;
         position
@@ -662,7 +663,12 @@ impl<const D: usize> Simulation<D> {
                     .get(i)
                     .filter(|c| c.shifts_tangentially())
                     .map(|_| &r.normal);
-                let dr = shift_displacement(&sums[i].gradient_sum, coefficient, max_displacement, tangent);
+                let dr = constraint[i].apply(shift_displacement(
+                    &sums[i].gradient_sum,
+                    coefficient,
+                    max_displacement,
+                    tangent,
+                ));
                 let (u_new, p_new) = taylor_correction(u, *pr, &sums[i], &r.matrix, &dr);
                 *x += dr;
                 periodicity.wrap(x);
@@ -672,22 +678,25 @@ impl<const D: usize> Simulation<D> {
             });
     }
 
-    /// Integrated particles show their own velocity to the viscous term;
-    /// boundaries set that of their wall particles in `before_rates`.
-    fn sync_viscous_velocity(&mut self) {
+    /// Integrated particles show their own velocity to the viscous term and
+    /// shift freely, unless a boundary says otherwise in `before_rates`.
+    fn reset_boundary_fields(&mut self) {
         let Particles {
             velocity,
             viscous_velocity,
+            shift_constraint,
             kind,
             ..
         } = &mut self.particles;
         viscous_velocity
             .par_iter_mut()
             .zip(velocity.par_iter())
+            .zip(shift_constraint.par_iter_mut())
             .enumerate()
-            .for_each(|(i, (v, u))| {
+            .for_each(|(i, ((v, u), c))| {
                 if kind[i].is_integrated() {
                     *v = *u;
+                    *c = ShiftConstraint::Free;
                 }
             });
     }
