@@ -104,7 +104,7 @@ fn scan_region_is_empty<const D: usize>(
 mod tests {
     use super::*;
     use crate::kernel::{ScaledKernel, WendlandC2};
-    use crate::neighbours::{CellGrid, Periodicity};
+    use crate::neighbours::Periodicity;
     use crate::particles::{Particle, ParticleKind};
     use crate::renormalisation::renormalise;
 
@@ -130,10 +130,7 @@ mod tests {
         let kernel = ScaledKernel::<WendlandC2, 2>::new(h);
         let mut period = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::new(nx as f64 * dx, 10.0));
         period.periodic = [true, false];
-        let mut grid = CellGrid::default();
-        grid.build(&p.position, kernel.radius(), &period).unwrap();
-        let mut list = NeighbourList::default();
-        list.build(&grid, &p.position, &kernel);
+        let list = NeighbourList::for_positions(&p.position, &kernel, &period).unwrap();
         let mut ren = Vec::new();
         renormalise(&p, &list, 0.1, &mut ren);
         let mut class = Vec::new();

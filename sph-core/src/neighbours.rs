@@ -439,6 +439,19 @@ impl<const D: usize> NeighbourList<D> {
         });
     }
 
+    /// The list for `positions` on its own grid: for analysis outside a run.
+    pub fn for_positions<K: Kernel>(
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        periodicity: &Periodicity<D>,
+    ) -> Result<Self, GridError> {
+        let mut grid = CellGrid::default();
+        grid.build(positions, kernel.radius(), periodicity)?;
+        let mut list = Self::default();
+        list.build(&grid, positions, kernel);
+        Ok(list)
+    }
+
     /// The neighbours of particle i, in cell order.
     #[inline]
     pub fn of(&self, i: usize) -> &[Pair<D>] {

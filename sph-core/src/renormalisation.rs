@@ -94,7 +94,7 @@ pub fn renormalise<const D: usize>(
 mod tests {
     use super::*;
     use crate::kernel::{ScaledKernel, WendlandC2};
-    use crate::neighbours::{CellGrid, Periodicity};
+    use crate::neighbours::Periodicity;
     use crate::particles::{Particle, ParticleKind};
     use crate::random::SplitMix64;
 
@@ -130,11 +130,7 @@ mod tests {
             p.density[i] = 1000.0 + g.dot(&p.position[i]);
         }
         let kernel = ScaledKernel::<WendlandC2, 2>::new(2.0 / 30.0);
-        let mut grid = CellGrid::default();
-        grid.build(&p.position, kernel.radius(), &Periodicity::none())
-            .unwrap();
-        let mut list = NeighbourList::default();
-        list.build(&grid, &p.position, &kernel);
+        let list = NeighbourList::for_positions(&p.position, &kernel, &Periodicity::none()).unwrap();
         let mut out = Vec::new();
         let fallbacks = renormalise(&p, &list, 1e-6, &mut out);
         assert_eq!(fallbacks, 0);
@@ -148,11 +144,7 @@ mod tests {
     fn surface_indicator_separates_bulk_from_edges() {
         let p = disordered(30, 12);
         let kernel = ScaledKernel::<WendlandC2, 2>::new(2.0 / 30.0);
-        let mut grid = CellGrid::default();
-        grid.build(&p.position, kernel.radius(), &Periodicity::none())
-            .unwrap();
-        let mut list = NeighbourList::default();
-        list.build(&grid, &p.position, &kernel);
+        let list = NeighbourList::for_positions(&p.position, &kernel, &Periodicity::none()).unwrap();
         let mut out = Vec::new();
         renormalise(&p, &list, 0.1, &mut out);
         for (i, o) in out.iter().enumerate() {

@@ -590,37 +590,29 @@ impl<const D: usize> Simulation<D> {
     fn kick_velocity(&mut self, dt: f64) {
         let (particles, rates) = (&mut self.particles, &self.rates);
         self.timers.time(Phase::Integration, || {
-            let kind = &particles.kind;
-            particles.velocity.par_iter_mut().enumerate().for_each(|(i, u)| {
-                if kind[i].is_integrated() {
-                    *u += rates[i].acceleration * dt;
-                }
-            });
+            for_integrated(&mut particles.velocity, &particles.kind, |i, u| {
+                *u += rates[i].acceleration * dt
+            })
         });
     }
 
     fn kick_density(&mut self, dt: f64) {
         let (particles, rates) = (&mut self.particles, &self.rates);
         self.timers.time(Phase::Integration, || {
-            let kind = &particles.kind;
-            particles.density.par_iter_mut().enumerate().for_each(|(i, rho)| {
-                if kind[i].is_integrated() {
-                    *rho += rates[i].density_rate * dt;
-                }
-            });
+            for_integrated(&mut particles.density, &particles.kind, |i, rho| {
+                *rho += rates[i].density_rate * dt
+            })
         });
     }
 
     fn drift(&mut self, dt: f64) {
         let (particles, periodicity) = (&mut self.particles, &self.periodicity);
         self.timers.time(Phase::Integration, || {
-            let (kind, velocity) = (&particles.kind, &particles.velocity);
-            particles.position.par_iter_mut().enumerate().for_each(|(i, x)| {
-                if kind[i].is_integrated() {
-                    *x += velocity[i] * dt;
-                    periodicity.wrap(x);
-                }
-            });
+            let velocity = &particles.velocity;
+            for_integrated(&mut particles.position, &particles.kind, |i, x| {
+                *x += velocity[i] * dt;
+                periodicity.wrap(x);
+            })
         });
     }
 
@@ -741,6 +733,19 @@ impl<const D: usize> Simulation<D> {
             }
         }
     }
+}
+
+/// Applies `update(i, value)` to the values of integrated particles, in parallel.
+fn for_integrated<T: Send>(
+    values: &mut [T],
+    kind: &[crate::particles::ParticleKind],
+    update: impl Fn(usize, &mut T) + Sync,
+) {
+    values.par_iter_mut().enumerate().for_each(|(i, v)| {
+        if kind[i].is_integrated() {
+            update(i, v);
+        }
+    });
 }
 
 fn check_particles<const D: usize>(p: &Particles<D>) -> Result<(), SetupError> {

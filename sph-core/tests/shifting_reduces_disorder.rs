@@ -9,16 +9,12 @@
 mod common;
 
 use sph_core::kernel::{ScaledKernel, WendlandC2};
-use sph_core::neighbours::{CellGrid, NeighbourList};
+use sph_core::neighbours::NeighbourList;
 use sph_core::prelude::*;
 
 fn disorder(particles: &Particles<2>, periodic: &Periodicity<2>, h: f64) -> f64 {
     let kernel = ScaledKernel::<WendlandC2, 2>::new(h);
-    let mut grid = CellGrid::default();
-    grid.build(&particles.position, kernel.radius(), periodic)
-        .unwrap();
-    let mut list = NeighbourList::default();
-    list.build(&grid, &particles.position, &kernel);
+    let list = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
     let sum_sq: f64 = (0..particles.len())
         .map(|i| {
             let g: Vector<2> = list
