@@ -14,7 +14,7 @@ use sph_core::prelude::*;
 
 fn disorder(particles: &Particles<2>, periodic: &Periodicity<2>, h: f64) -> f64 {
     let kernel = ScaledKernel::<WendlandC2, 2>::new(h);
-    let list = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
+    let list = NeighbourList::for_positions(&particles.position, &kernel, periodic).unwrap();
     let sum_sq: f64 = (0..particles.len())
         .map(|i| {
             let g: Vector<2> = list
