@@ -28,18 +28,24 @@ fn disorder(particles: &Particles<2>, periodic: &Periodicity<2>, h: f64) -> f64 
     (sum_sq / particles.len() as f64).sqrt()
 }
 
-#[test]
-fn shifting_halves_the_disorder_of_a_perturbed_lattice() {
+/// The disorder of a ±25 % perturbed lattice before and after 100 steps.
+fn disorder_before_and_after(shifting: bool) -> (f64, f64) {
     let dx = 1.0 / 40.0;
     let (particles, periodic) = common::box_at_rest::<2>(1.0, dx, 0.25, 7);
-    let parameters = Parameters::<2>::new(dx, 10.0, 1.0, 0.0);
+    let mut parameters = Parameters::<2>::new(dx, 10.0, 1.0, 0.0);
+    parameters.shifting.enabled = shifting;
     let h = parameters.smoothing_length();
     let before = disorder(&particles, &periodic, h);
     let mut sim = Simulation::new(particles, parameters, periodic).unwrap();
     for _ in 0..100 {
         sim.step().unwrap();
     }
-    let after = disorder(sim.particles(), &periodic, h);
+    (before, disorder(sim.particles(), &periodic, h))
+}
+
+#[test]
+fn shifting_halves_the_disorder_of_a_perturbed_lattice() {
+    let (before, after) = disorder_before_and_after(true);
     assert!(before > 0.05, "the initial set must be disordered (E = {before})");
     assert!(
         after < 0.5 * before,
@@ -49,17 +55,7 @@ fn shifting_halves_the_disorder_of_a_perturbed_lattice() {
 
 #[test]
 fn without_shifting_the_disorder_stays() {
-    let dx = 1.0 / 40.0;
-    let (particles, periodic) = common::box_at_rest::<2>(1.0, dx, 0.25, 7);
-    let mut parameters = Parameters::<2>::new(dx, 10.0, 1.0, 0.0);
-    parameters.shifting.enabled = false;
-    let h = parameters.smoothing_length();
-    let before = disorder(&particles, &periodic, h);
-    let mut sim = Simulation::new(particles, parameters, periodic).unwrap();
-    for _ in 0..100 {
-        sim.step().unwrap();
-    }
-    let after = disorder(sim.particles(), &periodic, h);
+    let (before, after) = disorder_before_and_after(false);
     assert!(
         after > 0.9 * before,
         "disorder {before:.4} → {after:.4} without shifting"
