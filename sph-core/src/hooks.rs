@@ -4,7 +4,7 @@
 //! [`Boundary`] and is called at three fixed points of every step,
 //!
 //! ```text
-//!   ┌─ rate evaluation (once per leapfrog step, four times per RK4 step) ───┐
+//!   ┌─ rate evaluation (twice per leapfrog step, five times per RK4 step) ──┐
 //!   │  sort by cell → neighbour list → before_rates → renormalization → rates │
 //!   └────────────────────────────────────────────────────────────────────────┘
 //!   kick/drift (integrator) → after_drift → shifting → after_shifting

@@ -14,11 +14,12 @@ use std::fmt;
 /// The time integrator.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 pub enum IntegratorChoice {
-    /// Kick–drift–kick leapfrog: one rate evaluation per step.
+    /// Leapfrog in position-Verlet form: two light rate evaluations per step
+    /// (momentum at the midpoint, continuity and shifting at the end).
     #[default]
     Leapfrog,
-    /// Classical fourth-order Runge–Kutta: four rate evaluations per step, the
-    /// integrator of the δ⁺-SPH paper (Sun et al. 2017).
+    /// Classical fourth-order Runge–Kutta: four rate evaluations per step and
+    /// a shifting pass, the integrator of the δ⁺-SPH paper (Sun et al. 2017).
     RungeKutta4,
 }
 
@@ -32,14 +33,6 @@ impl IntegratorChoice {
         match self {
             IntegratorChoice::Leapfrog => 1.0,
             IntegratorChoice::RungeKutta4 => 1.5,
-        }
-    }
-
-    /// Rate evaluations per step.
-    pub fn evaluations_per_step(self) -> usize {
-        match self {
-            IntegratorChoice::Leapfrog => 1,
-            IntegratorChoice::RungeKutta4 => 4,
         }
     }
 }

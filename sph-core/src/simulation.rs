@@ -333,7 +333,8 @@ impl<const D: usize> Simulation<D> {
     /// the acoustic pair ρ̇ ∝ −∇·u, u̇ ∝ −∇ρ by forward Euler and is unstable at
     /// any Courant number (the pressure noise of the Taylor–Green test grows
     /// without bound). Staggering them as here is the Störmer–Verlet scheme
-    /// for that pair: symplectic and stable up to CFL = 2 on it. It needs two
+    /// for that pair: symplectic, and stable up to CFL ≈ 1.5 here
+    /// (`sph-validate cfl`). It needs two
     /// neighbour passes per step, momentum at the midpoint and continuity
     /// (with the shifting sums) at the end, each lighter than a full RK4 stage;
     /// Dρ^n is the continuity of the previous step's end.
