@@ -224,12 +224,12 @@ impl<const D: usize> Wall<D> {
                     continue;
                 }
                 // Seen from the fluid particle f: ∇_f W_fw = −∇_w W_wf, r_wf = r_ij of this pair.
-                let grad_v = -pair.grad_w * v_w;
+                let grad_v = -pair.grad_w() * v_w;
                 let m_over_rho = particles.mass[f] / particles.density[f];
                 pressure += grad_v * (m_over_rho * (particles.pressure[f] + particles.pressure[w]));
                 // The viscous term of the rates with i = f, j = w: r_fw = −r_ij.
                 let u_wf = particles.viscous_velocity[w] - particles.velocity[f];
-                let r2 = pair.distance * pair.distance;
+                let r2 = pair.distance_squared();
                 let laplacian = prm.viscous_term.pair(&u_wf, &(-pair.r_ij), r2, eta2, &grad_v);
                 viscous -= laplacian * (prm.dynamic_viscosity * m_over_rho);
             }

@@ -89,7 +89,7 @@ fn scan_region_is_empty<const D: usize>(
         let r_ji = -p.r_ij;
         // r_j − T with T = r_i + h n.
         let r_jt = r_ji - normal * h;
-        let occupied = if p.distance >= sqrt2_h {
+        let occupied = if p.distance() >= sqrt2_h {
             r_jt.norm() < h
         } else {
             let along = normal.dot(&r_jt);

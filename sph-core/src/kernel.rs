@@ -215,14 +215,21 @@ impl<K: Kernel, const D: usize> ScaledKernel<K, D> {
         self.value_factor * K::shape(r * self.inv_h)
     }
 
+    /// (dW/dr)/r at distance `r > 0` (zero at r = 0), the factor that turns
+    /// r_ij into ∇_i W_ij.
+    #[inline(always)]
+    pub fn gradient_factor(&self, r: f64) -> f64 {
+        if r <= 0.0 {
+            return 0.0;
+        }
+        // dW/dr / r = σ/h^(D+1) f'(q)/(q h).
+        self.gradient_factor * K::shape_derivative_over_q(r * self.inv_h)
+    }
+
     /// ∇_i W_ij = (dW/dr) r_ij / r for r_ij = r_i − r_j at distance `r > 0`.
     #[inline(always)]
     pub fn gradient(&self, r_ij: &Vector<D>, r: f64) -> Vector<D> {
-        if r <= 0.0 {
-            return Vector::<D>::zeros();
-        }
-        // dW/dr · r_ij/r = σ/h^(D+1) f'(q) r_ij/(q h).
-        r_ij * (self.gradient_factor * K::shape_derivative_over_q(r * self.inv_h))
+        r_ij * self.gradient_factor(r)
     }
 }
 

@@ -363,18 +363,40 @@ impl<const D: usize> CellGrid<D> {
 }
 
 /// One interacting pair (i, j) as seen from particle i.
+///
+/// 40 bytes in 2D: the passes stream through the pairs, so only what they
+/// cannot recompute cheaply is stored (|r_ij| and ∇_i W_ij = r_ij (dW/dr)/r
+/// follow from r_ij and the stored factor).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Pair<const D: usize> {
     /// Slot of the neighbour j.
     pub j: u32,
-    /// r_ij = r_i − r_j (minimum image).
-    pub r_ij: Vector<D>,
-    /// |r_ij|.
-    pub distance: f64,
     /// W_ij.
     pub w: f64,
+    /// (dW/dr)/r at |r_ij|, so that ∇_i W_ij = r_ij · this.
+    pub gradient_factor: f64,
+    /// r_ij = r_i − r_j (minimum image).
+    pub r_ij: Vector<D>,
+}
+
+impl<const D: usize> Pair<D> {
     /// ∇_i W_ij.
-    pub grad_w: Vector<D>,
+    #[inline(always)]
+    pub fn grad_w(&self) -> Vector<D> {
+        self.r_ij * self.gradient_factor
+    }
+
+    /// |r_ij|².
+    #[inline(always)]
+    pub fn distance_squared(&self) -> f64 {
+        self.r_ij.norm_squared()
+    }
+
+    /// |r_ij|.
+    #[inline(always)]
+    pub fn distance(&self) -> f64 {
+        self.distance_squared().sqrt()
+    }
 }
 
 /// A neighbour candidate within R of particle i, before its kernel values.
@@ -521,10 +543,9 @@ impl<const D: usize> Block<D> {
                 let distance = c.distance_squared.sqrt();
                 Pair {
                     j: c.j,
-                    r_ij: c.r_ij,
-                    distance,
                     w: kernel.value(distance),
-                    grad_w: kernel.gradient(&c.r_ij, distance),
+                    gradient_factor: kernel.gradient_factor(distance),
+                    r_ij: c.r_ij,
                 }
             }));
             starts.push(pairs.len() as u32);

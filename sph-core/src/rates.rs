@@ -168,9 +168,10 @@ impl<const D: usize> Pass<'_, D> {
             let j = pair.j as usize;
             let rho_j = x_rho[j];
             let v_j = x_m[j] / rho_j;
-            let grad_v = pair.grad_w * v_j;
+            let grad_w = pair.grad_w();
+            let grad_v = grad_w * v_j;
             let u_ji = x_u[j] - u_i;
-            let r2 = pair.distance * pair.distance;
+            let r2 = pair.distance_squared();
             if C {
                 continuity.add_divergence(&u_ji, &grad_v);
                 if x_kind[j].is_integrated() {
@@ -195,7 +196,7 @@ impl<const D: usize> Pass<'_, D> {
                 shift.add_pair(
                     pair.w,
                     c.inv_w_dx,
-                    &pair.grad_w,
+                    &grad_w,
                     m_over_rho,
                     &u_ji,
                     x_p[j] - p_i,

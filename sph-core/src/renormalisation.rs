@@ -65,7 +65,7 @@ pub fn renormalise<const D: usize>(
         for p in neighbours.of(i) {
             let j = p.j as usize;
             let v_j = mass[j] / density[j];
-            let g = p.grad_w * v_j;
+            let g = p.grad_w() * v_j;
             // r_ji = −r_ij.
             m -= g * p.r_ij.transpose();
             raw_density_gradient += g * (density[j] - density[i]);

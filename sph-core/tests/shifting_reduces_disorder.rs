@@ -20,7 +20,7 @@ fn disorder(particles: &Particles<2>, periodic: &Periodicity<2>, h: f64) -> f64 
             let g: Vector<2> = list
                 .of(i)
                 .iter()
-                .map(|p| p.grad_w * (particles.mass[p.j as usize] / particles.density[p.j as usize]))
+                .map(|p| p.grad_w() * (particles.mass[p.j as usize] / particles.density[p.j as usize]))
                 .sum();
             (h * g.norm()).powi(2)
         })
