@@ -66,6 +66,35 @@ pub struct Terms {
 }
 
 impl Terms {
+    /// Nothing (the hook points outside a rate evaluation).
+    pub const NONE: Terms = Terms {
+        momentum: false,
+        continuity: false,
+        shifting: false,
+    };
+    /// The shifting sums alone (RK4's pass after its last stage).
+    pub const SHIFTING: Terms = Terms {
+        shifting: true,
+        ..Terms::NONE
+    };
+    /// Momentum and continuity (an RK4 stage).
+    pub const RATES: Terms = Terms {
+        momentum: true,
+        continuity: true,
+        shifting: false,
+    };
+    /// Momentum alone (the leapfrog's midpoint).
+    pub const MOMENTUM: Terms = Terms {
+        momentum: true,
+        ..Terms::NONE
+    };
+    /// Continuity and the shifting sums (the leapfrog's end of step).
+    pub const CONTINUITY_AND_SHIFTING: Terms = Terms {
+        continuity: true,
+        shifting: true,
+        ..Terms::NONE
+    };
+
     /// Whether the terms need the renormalized density gradient and L_i.
     pub fn need_renormalisation(self) -> bool {
         self.continuity || self.shifting

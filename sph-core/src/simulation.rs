@@ -18,31 +18,6 @@ use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
 use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
 
-const NO_TERMS: Terms = Terms {
-    momentum: false,
-    continuity: false,
-    shifting: false,
-};
-const SHIFT_ONLY: Terms = Terms {
-    momentum: false,
-    continuity: false,
-    shifting: true,
-};
-const RATES_ONLY: Terms = Terms {
-    momentum: true,
-    continuity: true,
-    shifting: false,
-};
-const MOMENTUM: Terms = Terms {
-    momentum: true,
-    continuity: false,
-    shifting: false,
-};
-const CONTINUITY_AND_SHIFT: Terms = Terms {
-    momentum: false,
-    continuity: true,
-    shifting: true,
-};
 use crate::renormalisation::{renormalise, Renormalised};
 use crate::shifting_delta_plus::{shift_displacement, taylor_correction, ShiftSums};
 use crate::timers::{Phase, PhaseTimers};
@@ -340,7 +315,7 @@ impl<const D: usize> Simulation<D> {
     /// Dρ^n is the continuity of the previous step's end.
     fn step_leapfrog(&mut self) -> Result<f64, StepError> {
         if !self.rates_current {
-            self.evaluate(false, CONTINUITY_AND_SHIFT)?;
+            self.evaluate(false, Terms::CONTINUITY_AND_SHIFTING)?;
         }
         let dt = {
             let start = Instant::now();
@@ -352,12 +327,12 @@ impl<const D: usize> Simulation<D> {
         self.drift(0.5 * dt);
         self.kick_density(0.5 * dt);
         self.time += 0.5 * dt;
-        self.evaluate(true, MOMENTUM)?;
+        self.evaluate(true, Terms::MOMENTUM)?;
         self.kick_velocity(dt);
         self.drift(0.5 * dt);
         self.time += 0.5 * dt;
         self.call_after_drift()?;
-        self.evaluate(false, CONTINUITY_AND_SHIFT)?;
+        self.evaluate(false, Terms::CONTINUITY_AND_SHIFTING)?;
         self.kick_density(0.5 * dt);
         self.apply_equation_of_state();
         self.shift_and_finish(dt)?;
@@ -368,7 +343,7 @@ impl<const D: usize> Simulation<D> {
     /// final configuration (so that, as in the leapfrog, the shift is computed
     /// where it is applied).
     fn step_rk4(&mut self) -> Result<f64, StepError> {
-        self.evaluate(true, RATES_ONLY)?;
+        self.evaluate(true, Terms::RATES)?;
         let dt = self.time_step();
         self.dt = dt;
         let mut rk = std::mem::take(&mut self.rk4);
@@ -380,7 +355,7 @@ impl<const D: usize> Simulation<D> {
                 rk.advance_from_start(&mut self.particles, &self.periodicity, stage_dt);
             });
             self.time = t0 + stage_dt;
-            self.evaluate(false, RATES_ONLY)?;
+            self.evaluate(false, Terms::RATES)?;
             self.timers.time(Phase::Integration, || {
                 rk.accumulate(&self.particles, &self.rates, weight)
             });
@@ -393,7 +368,7 @@ impl<const D: usize> Simulation<D> {
         self.apply_equation_of_state();
         self.call_after_drift()?;
         if self.parameters.shifting.enabled {
-            self.evaluate(false, SHIFT_ONLY)?;
+            self.evaluate(false, Terms::SHIFTING)?;
         }
         self.shift_and_finish(dt)?;
         self.rates_current = false;
@@ -438,7 +413,7 @@ impl<const D: usize> Simulation<D> {
             eos: self.eos,
             periodicity: &self.periodicity,
             dt: self.dt,
-            terms: NO_TERMS,
+            terms: Terms::NONE,
         };
         let (boundaries, particles) = (&mut self.boundaries, &mut self.particles);
         let result = boundaries
