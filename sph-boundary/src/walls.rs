@@ -60,6 +60,13 @@ impl<const D: usize> ForceSample<D> {
     pub fn total(&self) -> Vector<D> {
         self.pressure + self.viscous
     }
+
+    /// The force coefficients 2F/(ρU²D) of paper Eq. 15 (C_D, C_L for axes
+    /// x and y) for a body of size `diameter` in a stream of density `density`
+    /// and speed `speed`.
+    pub fn coefficients(&self, density: f64, speed: f64, diameter: f64) -> Vector<D> {
+        self.total() * (2.0 / (density * speed * speed * diameter))
+    }
 }
 
 /// The force history of a wall, shared with whoever reads it during the run.
@@ -184,7 +191,8 @@ impl<const D: usize> Wall<D> {
     /// fluid are a little sparser than a lattice would be; with nothing in
     /// the generalized wall condition pushing back, the corner particle of a
     /// hydrostatic tank crept into the wall after 1600 steps. The tangential
-    /// part of its shift and the part away from the wall stay.
+    /// part of its shift and the part away from the wall stay. The price:
+    /// the Poiseuille error at 20 particles across rises from 0.095 % to 0.22 %.
     fn forbid_shifting_inwards(&mut self, particles: &mut Particles<D>, neighbours: &NeighbourList<D>) {
         self.near.clear();
         for &(w, ..) in &self.scratch {
@@ -379,4 +387,21 @@ pub fn wall_particles<const D: usize>(
         kind: ParticleKind::Wall,
         group,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn force_coefficients_follow_eq_15() {
+        let sample = ForceSample {
+            time: 0.0,
+            pressure: Vector::<2>::new(60.0, 30.0),
+            viscous: Vector::<2>::new(13.0, 0.0),
+        };
+        // ρ = 1000, U = 1, D = 0.1: 2F/(ρU²D) = F/50.
+        let c = sample.coefficients(1000.0, 1.0, 0.1);
+        assert!((c - Vector::<2>::new(1.46, 0.6)).norm() < 1e-12);
+    }
 }

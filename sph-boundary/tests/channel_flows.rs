@@ -7,7 +7,7 @@
 mod common;
 
 use common::{relative_l2, row_means, simulation, WallSpec};
-use sph_boundary::WallCondition;
+use sph_boundary::{ForceHistory, WallCondition};
 use sph_core::prelude::*;
 use sph_core::random::SplitMix64;
 use sph_geometry::{fluid_particles, Aabb, AxisBox, Lattice, Point};
@@ -32,7 +32,7 @@ fn channel(
     initial_velocity: Vector<2>,
     bottom: (WallCondition, Vector<2>),
     top: (WallCondition, Vector<2>),
-) -> Simulation<2> {
+) -> (Simulation<2>, Vec<ForceHistory<2>>) {
     let dx = HEIGHT / across as f64;
     let parameters = parameters(dx);
     let depth = parameters.support_radius();
@@ -78,10 +78,12 @@ fn channel(
         parameters,
         periodic,
     );
-    for w in built {
+    let mut forces = Vec::new();
+    for mut w in built {
+        forces.push(w.record_forces());
         sim.add_boundary(Box::new(w));
     }
-    sim
+    (sim, forces)
 }
 
 fn run_until(sim: &mut Simulation<2>, end: f64) {
@@ -92,10 +94,12 @@ fn run_until(sim: &mut Simulation<2>, end: f64) {
 
 /// ν = 0.1, u_max = 1 (Re = 10), c0 = 10: the steady profile is reached to
 /// 4e-4 after t = 0.8 L²/ν (the slowest mode decays as exp(−π²νt/L²)).
-fn poiseuille_error(across: usize) -> f64 {
+/// Returns the profile's relative L2 error and the ratio of the force the
+/// fluid exerts on both plates to the body force on the fluid.
+fn poiseuille(across: usize) -> (f64, f64) {
     let (nu, u_max) = (0.1, 1.0);
     let force = 8.0 * nu * u_max / (HEIGHT * HEIGHT);
-    let mut sim = channel(
+    let (mut sim, forces) = channel(
         across,
         0.0,
         |dx| {
@@ -110,18 +114,31 @@ fn poiseuille_error(across: usize) -> f64 {
     run_until(&mut sim, 0.8 * HEIGHT * HEIGHT / nu);
     let dx = HEIGHT / across as f64;
     let rows = row_means(sim.particles(), dx, across, |i| sim.particles().velocity[i].x);
-    relative_l2(&rows, |y| force / (2.0 * nu) * y * (HEIGHT - y))
+    let p = sim.particles();
+    let driving: f64 = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .map(|i| p.mass[i] * force)
+        .sum();
+    let on_plates: f64 = forces
+        .iter()
+        .map(|h| h.lock().unwrap().last().unwrap().total().x)
+        .sum();
+    (
+        relative_l2(&rows, |y| force / (2.0 * nu) * y * (HEIGHT - y)),
+        on_plates / driving,
+    )
 }
 
-/// Measured: 0.16 %, 0.095 %, 0.077 % at 10, 20, 40 particles across, an
-/// order of 0.8 and then 0.3: at a fixed h/Δx the lattice sum of the Morris
-/// operator keeps a 0.08 % error (see `sph_core::momentum`), which the
-/// refinement does not remove.
+/// Measured: 0.34 %, 0.22 %, 0.15 % at 10, 20, 40 particles across, an
+/// order of 0.6 (0.16, 0.095, 0.077 % without the walls' ban on shifting
+/// into them, which keeps a tank's corner particle out of the wall): at a
+/// fixed h/Δx the lattice sums of the Morris operator and of the near-wall
+/// shifting keep an error that the refinement does not remove.
 #[test]
 fn poiseuille_profile_is_within_1_percent_at_20_particles_and_converges() {
-    let e10 = poiseuille_error(10);
-    let e20 = poiseuille_error(20);
-    let e40 = poiseuille_error(40);
+    let (e10, _) = poiseuille(10);
+    let (e20, balance) = poiseuille(20);
+    let (e40, _) = poiseuille(40);
     let order = (e20 / e40).log2();
     println!(
         "Poiseuille relative L2: 10 across {:.3} %, 20 across {:.3} %, 40 across {:.3} %, order {order:.2}",
@@ -130,6 +147,10 @@ fn poiseuille_profile_is_within_1_percent_at_20_particles_and_converges() {
         100.0 * e40
     );
     assert!(e20 < 0.01, "20 across: {:.3} %", 100.0 * e20);
+    // In steady state the plates carry the whole body force (Marrone et al.
+    // 2013's force on a body, summed over both plates).
+    println!("force on the plates / body force on the fluid = {balance:.5}");
+    assert!((balance - 1.0).abs() < 0.01, "force balance {balance}");
     assert!(e40 < e20 && e20 < e10, "the error must fall as Δx halves");
 }
 
@@ -137,7 +158,7 @@ fn poiseuille_profile_is_within_1_percent_at_20_particles_and_converges() {
 fn couette_profile_is_linear_within_1_percent() {
     let (nu, u_wall) = (0.1, 1.0);
     let across = 20;
-    let mut sim = channel(
+    let (mut sim, _) = channel(
         across,
         0.0,
         |dx| Parameters::<2>::new(dx, 10.0, u_wall, 1000.0 * nu),
@@ -159,7 +180,7 @@ fn a_uniform_stream_between_free_slip_walls_stays_uniform() {
     let u = 1.0;
     let across = 20;
     // A disordered start, so that the walls see an irregular fluid.
-    let mut sim = channel(
+    let (mut sim, _) = channel(
         across,
         0.1,
         |dx| Parameters::<2>::new(dx, 10.0, u, 1000.0 * 0.01),
