@@ -2,6 +2,8 @@
 
 #![allow(dead_code)]
 
+pub mod tank;
+
 use sph_boundary::{wall_particles, Wall, WallCondition};
 use sph_core::prelude::*;
 use sph_geometry::{wall_layers, Aabb, FluidParticle, Implicit, Point};
