@@ -33,5 +33,8 @@ fn pressure_force_on_a_submerged_disc_equals_its_buoyancy() {
         "submerged disc: pressure force {lift:.3} N/m, buoyancy {buoyancy:.3} N/m ({:+.2} %)",
         100.0 * (lift / buoyancy - 1.0)
     );
-    assert!((lift / buoyancy - 1.0).abs() < 0.02, "force {lift} vs buoyancy {buoyancy}");
+    assert!(
+        (lift / buoyancy - 1.0).abs() < 0.02,
+        "force {lift} vs buoyancy {buoyancy}"
+    );
 }
