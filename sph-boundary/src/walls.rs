@@ -80,8 +80,8 @@ pub struct Wall<const D: usize> {
     condition: WallCondition,
     velocity: Vector<D>,
     forces: Option<ForceHistory<D>>,
-    /// (slot, p_w, no-slip ghost velocity, ũ_w) of the last extrapolation,
-    /// reused between calls.
+    /// (slot, p_w, velocity in continuity, velocity in the viscous term) of
+    /// the last extrapolation, reused between calls.
     scratch: Vec<(usize, f64, Vector<D>, Vector<D>)>,
     /// Slots of the fluid particles within R of the wall.
     near: Vec<usize>,
@@ -141,7 +141,7 @@ impl<const D: usize> Wall<D> {
         ctx: &HookContext<D>,
     ) {
         let body_force = ctx.parameters.body_force;
-        let (group, u_wall, solid) = (self.group, self.velocity, &self.solid);
+        let (group, u_wall, solid, condition) = (self.group, self.velocity, &self.solid, self.condition);
         let p = &*particles;
         self.scratch.clear();
         self.scratch.extend(
@@ -151,34 +151,30 @@ impl<const D: usize> Wall<D> {
                     let x = p.position[w];
                     let (normal, depth) = (solid.gradient(&x), -solid.distance(&x));
                     let fit = FluidFit::gather(p, neighbours, w, &normal, depth, &u_wall);
-                    if fit.weight > 0.0 {
-                        // a_w = 0: the wall moves at constant velocity.
-                        let pressure = (fit.pressure + body_force.dot(&fit.density_offset)) / fit.weight;
-                        (
-                            w,
-                            pressure,
-                            fit.ghost_velocity(depth, &u_wall),
-                            fit.velocity / fit.weight,
-                        )
-                    } else {
-                        (w, ctx.eos.pressure(ctx.eos.reference_density), u_wall, u_wall)
+                    if fit.weight == 0.0 {
+                        return (w, ctx.eos.pressure(ctx.eos.reference_density), u_wall, u_wall);
                     }
+                    // a_w = 0: the wall moves at constant velocity.
+                    let pressure = (fit.pressure + body_force.dot(&fit.density_offset)) / fit.weight;
+                    let (continuity, viscous) = match condition {
+                        WallCondition::NoSlip => (u_wall, fit.ghost_velocity(depth, &u_wall)),
+                        WallCondition::FreeSlip => {
+                            // The fluid's mean velocity: keep its tangential
+                            // part, reflect its normal part.
+                            let relative = fit.velocity / fit.weight - u_wall;
+                            let along_normal = normal * relative.dot(&normal);
+                            (
+                                u_wall + relative - along_normal,
+                                u_wall + relative - along_normal * 2.0,
+                            )
+                        }
+                    };
+                    (w, pressure, continuity, viscous)
                 }),
         );
-        for &(w, pressure, ghost, u_tilde) in &self.scratch {
+        for &(w, pressure, continuity, viscous) in &self.scratch {
             particles.pressure[w] = pressure;
             particles.density[w] = ctx.eos.density(pressure);
-            let (continuity, viscous) = match self.condition {
-                WallCondition::NoSlip => (u_wall, ghost),
-                WallCondition::FreeSlip => {
-                    // The fluid's mean velocity: keep its tangential part,
-                    // reflect its normal part.
-                    let n = self.solid.gradient(&particles.position[w]);
-                    let relative = u_tilde - u_wall;
-                    let normal = n * relative.dot(&n);
-                    (u_wall + relative - normal, u_tilde - normal * 2.0)
-                }
-            };
             particles.velocity[w] = continuity;
             particles.viscous_velocity[w] = viscous;
         }
@@ -262,7 +258,10 @@ impl<const D: usize> Boundary<D> for Wall<D> {
         ctx: &HookContext<D>,
     ) -> HookResult {
         self.extrapolate(particles, neighbours, ctx);
-        self.forbid_shifting_inwards(particles, neighbours);
+        // The constraints are read only by the shift that follows a shifting evaluation.
+        if ctx.terms.shifting {
+            self.forbid_shifting_inwards(particles, neighbours);
+        }
         if let (true, Some(history)) = (ctx.terms.momentum, &self.forces) {
             let sample = self.measure_force(particles, neighbours, ctx);
             history.lock().expect("force history lock").push(sample);
