@@ -66,7 +66,7 @@ impl std::error::Error for SetupError {}
 pub enum StepError {
     /// The neighbour grid could not be built.
     Grid {
-        /// The step that failed.
+        /// The step that failed, counted from 1 like [`StepReport::step`].
         step: u64,
         /// Why.
         error: GridError,
@@ -75,14 +75,14 @@ pub enum StepError {
     },
     /// A boundary rejected the state.
     Boundary {
-        /// The step that failed.
+        /// The step that failed, counted from 1 like [`StepReport::step`].
         step: u64,
         /// What the boundary reported.
         error: BoundaryError,
     },
     /// A quantity became NaN or infinite.
     NonFinite {
-        /// The step that failed.
+        /// The step that failed, counted from 1 like [`StepReport::step`].
         step: u64,
         /// Stable id of the first particle found with it.
         id: u64,
@@ -420,7 +420,7 @@ impl<const D: usize> Simulation<D> {
             .iter_mut()
             .try_for_each(|b| f(b.as_mut(), particles, &ctx))
             .map_err(|error| StepError::Boundary {
-                step: ctx.step,
+                step: ctx.step + 1,
                 error,
             });
         self.timers.record(Phase::Boundaries, start);
@@ -453,7 +453,7 @@ impl<const D: usize> Simulation<D> {
             .iter_mut()
             .try_for_each(|b| b.before_rates(particles, neighbours, &ctx))
             .map_err(|error| StepError::Boundary {
-                step: ctx.step,
+                step: ctx.step + 1,
                 error,
             });
         self.timers.record(Phase::Boundaries, start);
@@ -508,7 +508,7 @@ impl<const D: usize> Simulation<D> {
 
     fn build_neighbours<K: Kernel>(&mut self, sort: bool) -> Result<(), StepError> {
         let kernel = ScaledKernel::<K, D>::new(self.parameters.smoothing_length());
-        let step = self.step;
+        let step = self.step + 1;
         let (grid, particles, periodicity) = (&mut self.grid, &mut self.particles, &self.periodicity);
         let (neighbours, permutation) = (&mut self.neighbours, &mut self.permutation);
         self.timers.time(Phase::Neighbours, || {

@@ -134,6 +134,6 @@ fn a_boundary_error_stops_the_step_and_names_the_step_and_particle() {
     sim.step().unwrap();
     let err = sim.step().unwrap_err();
     let text = err.to_string();
-    assert!(text.starts_with("step 2: failing: particle "), "{text}");
+    assert!(text.starts_with("step 3: failing: particle "), "{text}");
     assert!(text.ends_with("made to fail"), "{text}");
 }
