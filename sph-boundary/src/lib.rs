@@ -5,6 +5,8 @@
 //! free-slip and moving walls, the force on a body (Marrone et al. 2013),
 //! and the open inflow and outflow buffers of Bui, Fujita & Nakata (2021).
 
+pub mod open;
 pub mod walls;
 
+pub use open::{BufferLog, BufferRole, BufferSample, BufferTotals, OpenBoundary, Prescription, Threshold};
 pub use walls::{wall_particles, ForceHistory, ForceSample, Wall, WallCondition};

@@ -4,20 +4,21 @@
 //! [`Boundary`] and is called at three fixed points of every step,
 //!
 //! ```text
-//!   ┌─ rate evaluation (twice per leapfrog step, five times per RK4 step) ──┐
-//!   │  sort by cell → neighbour list → before_rates → renormalization → rates │
-//!   └────────────────────────────────────────────────────────────────────────┘
+//!   ┌─ rate evaluation (twice per leapfrog step, five times per RK4 step) ────────────┐
+//!   │  sort by cell → neighbour list → before_rates → renormalization → rates → after_rates │
+//!   └─────────────────────────────────────────────────────────────────────────────────┘
 //!   kick/drift (integrator) → after_drift → shifting → after_shifting
 //! ```
 //!
 //! so that, e.g., a wall sets its particles' pressure from the fluid before the
-//! rates, and an open boundary turns buffer particles into fluid after shifting.
+//! rates, an inflow cancels the rates of the quantities it prescribes, and an
+//! open boundary turns buffer particles into fluid after shifting.
 
 use crate::eos::EquationOfState;
 use crate::neighbours::{NeighbourList, Periodicity};
 use crate::params::Parameters;
 use crate::particles::Particles;
-use crate::rates::Terms;
+use crate::rates::{Rates, Terms};
 use std::fmt;
 
 /// What a boundary may read about the run when it is called.
@@ -84,6 +85,19 @@ pub trait Boundary<const D: usize>: Send {
         &mut self,
         _particles: &mut Particles<D>,
         _neighbours: &NeighbourList<D>,
+        _ctx: &HookContext<D>,
+    ) -> HookResult {
+        Ok(())
+    }
+
+    /// Called at every rate evaluation right after the rates are computed,
+    /// with the same slots as `before_rates`: a boundary that prescribes a
+    /// quantity of its particles zeroes its rate here, so that no integrator
+    /// changes it.
+    fn after_rates(
+        &mut self,
+        _particles: &Particles<D>,
+        _rates: &mut [Rates<D>],
         _ctx: &HookContext<D>,
     ) -> HookResult {
         Ok(())

@@ -496,6 +496,17 @@ impl<const D: usize> Simulation<D> {
                 &mut self.shift_sums,
             )
         });
+        let start = Instant::now();
+        let (boundaries, particles, rates) = (&mut self.boundaries, &self.particles, &mut self.rates);
+        let result = boundaries
+            .iter_mut()
+            .try_for_each(|b| b.after_rates(particles, rates, &ctx))
+            .map_err(|error| StepError::Boundary {
+                step: ctx.step + 1,
+                error,
+            });
+        self.timers.record(Phase::Boundaries, start);
+        result?;
         if terms.momentum {
             self.max_acceleration = self
                 .rates

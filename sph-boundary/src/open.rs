@@ -1,0 +1,451 @@
+//! Open inflow and outflow boundaries (paper §3): a buffer of width R = κh
+//! beside a threshold, whose particles are computed by SPH like the fluid
+//! or take prescribed values.
+//!
+//! With s = n·(r − r_0) the signed distance of a particle from the threshold
+//! (n the unit normal from the fluid into the buffer), the buffer is
+//! 0 < s ≤ R. After every step, in slot order and serially:
+//! - a buffer particle that crossed the threshold (s ≤ 0) becomes fluid, and
+//!   a new buffer particle appears at r + R n with its state (paper §3:
+//!   "we copy all the information of the particle to the new inflow
+//!   particle"); prescribed quantities then take their prescribed values;
+//! - a buffer particle past the far end (s > R) is deleted (the paper's
+//!   outflow; at an inflow, the backflow leaving upstream);
+//! - a fluid particle that entered the buffer (0 < s ≤ R) becomes a buffer
+//!   particle (the paper's outflow; at an inflow, the backflow of a reversed
+//!   flow, the limitation stated in the paper's conclusion).
+//!
+//! Decision: inflow and outflow are the same mechanism. The paper spawns new
+//! particles only at the inflow and deletes only at the outflow; with flow
+//! reversal each end sees both directions, and an outflow whose particles
+//! flow back into the fluid must refill its far end just as an inflow
+//! refills its upstream end. An [`OpenBoundary`] is an inflow or an outflow
+//! only by the kind of its particles and by what it prescribes.
+//!
+//! Every creation, deletion and change of kind is counted with its mass
+//! ([`BufferTotals`]), so that the fluid mass balance closes exactly.
+
+use sph_core::prelude::*;
+use sph_core::rates::Rates;
+use sph_geometry::Point;
+use std::collections::BTreeMap;
+use std::sync::{Arc, Mutex};
+
+/// A function of position and time.
+pub type Field<const D: usize, T> = Box<dyn Fn(&Point<D>, f64) -> T + Send>;
+
+/// How a buffer sets one quantity of its particles (velocity, or pressure
+/// with the density from the equation of state).
+pub enum Prescription<const D: usize, T> {
+    /// Computed by SPH like the fluid (the paper's outflow, and its
+    /// non-prescribed inflow of §4.3.2).
+    Evolved,
+    /// f(r, t) on every buffer particle for the whole run (the open
+    /// channel's inflow, Eq. 12; the cylinder's ramped inflow).
+    Prescribed(Field<D, T>),
+    /// f(r, 0) on the particles in the buffer at the start, evolved after
+    /// (the backward-facing step of §4.3.1).
+    AtStart(Field<D, T>),
+    /// Each particle keeps the value it had when it entered the buffer (at
+    /// the start, its initial value): the buffers of Federico et al. (2012),
+    /// the baseline of the paper's Fig. 5.
+    Frozen,
+}
+
+impl<const D: usize, T> Prescription<D, T> {
+    /// Whether the quantity is held fixed against the SPH rates.
+    fn is_held(&self) -> bool {
+        matches!(self, Prescription::Prescribed(_) | Prescription::Frozen)
+    }
+}
+
+/// The threshold between the fluid and a buffer: a line (2D) or plane (3D).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Threshold<const D: usize> {
+    /// A point of the threshold.
+    pub point: Point<D>,
+    /// Unit normal pointing from the fluid into the buffer.
+    pub normal: Vector<D>,
+    /// Half the extent of the buffer along the threshold, measured from
+    /// `point` (infinite: the whole line or plane).
+    pub half_width: f64,
+}
+
+impl<const D: usize> Threshold<D> {
+    /// The threshold through `point` with the fluid on the side opposite to
+    /// `normal`, unbounded along itself. Panics on a zero normal.
+    pub fn new(point: Point<D>, normal: Vector<D>) -> Self {
+        let length = normal.norm();
+        assert!(length > 0.0, "a threshold needs a non-zero normal");
+        Self {
+            point,
+            normal: normal / length,
+            half_width: f64::INFINITY,
+        }
+    }
+
+    /// The threshold limited to `half_width` either side of its point.
+    pub fn within(mut self, half_width: f64) -> Self {
+        self.half_width = half_width;
+        self
+    }
+
+    /// s = n·(r − r_0): positive on the buffer side.
+    #[inline]
+    pub fn signed_distance(&self, x: &Point<D>) -> f64 {
+        self.normal.dot(&(x - self.point))
+    }
+
+    /// Whether `x` lies within the threshold's extent along itself.
+    #[inline]
+    pub fn spans(&self, x: &Point<D>) -> bool {
+        let offset = x - self.point;
+        (offset - self.normal * self.normal.dot(&offset)).norm() <= self.half_width
+    }
+}
+
+/// Whether a buffer feeds the fluid or drains it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BufferRole {
+    /// Upstream of the fluid; its particles are [`ParticleKind::Inflow`].
+    Inflow,
+    /// Downstream of the fluid; its particles are [`ParticleKind::Outflow`].
+    Outflow,
+}
+
+impl BufferRole {
+    fn kind(self) -> ParticleKind {
+        match self {
+            BufferRole::Inflow => ParticleKind::Inflow,
+            BufferRole::Outflow => ParticleKind::Outflow,
+        }
+    }
+}
+
+/// Running totals of one open boundary: counts and masses since the start.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct BufferTotals {
+    /// Particles created at the buffer's far end.
+    pub created: u64,
+    /// Particles deleted past the buffer's far end.
+    pub deleted: u64,
+    /// Buffer particles that crossed the threshold into the fluid.
+    pub to_fluid: u64,
+    /// Fluid particles that crossed the threshold into the buffer.
+    pub from_fluid: u64,
+    /// Mass of the created particles (kg, per unit length in 2D).
+    pub mass_created: f64,
+    /// Mass of the deleted particles.
+    pub mass_deleted: f64,
+    /// Mass that crossed into the fluid.
+    pub mass_to_fluid: f64,
+    /// Mass that crossed out of the fluid.
+    pub mass_from_fluid: f64,
+}
+
+impl BufferTotals {
+    /// Net mass that entered the fluid through the threshold.
+    pub fn net_mass_into_fluid(&self) -> f64 {
+        self.mass_to_fluid - self.mass_from_fluid
+    }
+}
+
+/// One step of an open boundary's bookkeeping.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BufferSample {
+    /// Simulated time at the end of the step (s).
+    pub time: f64,
+    /// Particles in the buffer after the step.
+    pub buffer_particles: usize,
+    /// Mass flux into the fluid through the threshold during the step
+    /// (kg/s, per unit length in 2D).
+    pub mass_flux: f64,
+    /// Totals since the start.
+    pub totals: BufferTotals,
+}
+
+/// The bookkeeping series of an open boundary, shared with whoever reads it.
+pub type BufferLog = Arc<Mutex<Vec<BufferSample>>>;
+
+/// An inflow or outflow buffer (module doc).
+pub struct OpenBoundary<const D: usize> {
+    name: String,
+    role: BufferRole,
+    group: u32,
+    threshold: Threshold<D>,
+    width: f64,
+    velocity: Prescription<D, Vector<D>>,
+    pressure: Prescription<D, f64>,
+    /// (velocity, pressure) of each frozen particle, by id.
+    frozen: BTreeMap<u64, (Vector<D>, f64)>,
+    /// Slots of the buffer's particles at the current rate evaluation.
+    slots: Vec<usize>,
+    /// Whether the `AtStart` values have been applied.
+    started: bool,
+    totals: BufferTotals,
+    log: Option<BufferLog>,
+}
+
+impl<const D: usize> OpenBoundary<D> {
+    /// A buffer of `role` for particle `group`, beside `threshold`, of width
+    /// `width` (R = κh, the kernel support), with both quantities evolved.
+    pub fn new(name: &str, role: BufferRole, group: u32, threshold: Threshold<D>, width: f64) -> Self {
+        assert!(width > 0.0, "buffer width must be positive, got {width}");
+        Self {
+            name: name.to_string(),
+            role,
+            group,
+            threshold,
+            width,
+            velocity: Prescription::Evolved,
+            pressure: Prescription::Evolved,
+            frozen: BTreeMap::new(),
+            slots: Vec::new(),
+            started: false,
+            totals: BufferTotals::default(),
+            log: None,
+        }
+    }
+
+    /// How the buffer sets its particles' velocity.
+    pub fn velocity(mut self, prescription: Prescription<D, Vector<D>>) -> Self {
+        self.velocity = prescription;
+        self
+    }
+
+    /// How the buffer sets its particles' pressure (the density follows from
+    /// the equation of state).
+    pub fn pressure(mut self, prescription: Prescription<D, f64>) -> Self {
+        self.pressure = prescription;
+        self
+    }
+
+    /// Records a [`BufferSample`] after every step; returns the series.
+    pub fn record(&mut self) -> BufferLog {
+        let log = Arc::new(Mutex::new(Vec::new()));
+        self.log = Some(log.clone());
+        log
+    }
+
+    /// Totals since the start.
+    pub fn totals(&self) -> BufferTotals {
+        self.totals
+    }
+
+    /// The threshold.
+    pub fn threshold(&self) -> &Threshold<D> {
+        &self.threshold
+    }
+
+    /// Whether `x` is in the buffer: 0 < s ≤ R, within the threshold's extent.
+    pub fn contains(&self, x: &Point<D>) -> bool {
+        let s = self.threshold.signed_distance(x);
+        s > 0.0 && s <= self.width && self.threshold.spans(x)
+    }
+
+    /// Makes every fluid particle inside the buffer one of its particles
+    /// (setting up a scene filled on one lattice); returns how many.
+    pub fn claim(&mut self, particles: &mut Particles<D>) -> usize {
+        let mut claimed = 0;
+        for i in 0..particles.len() {
+            if particles.kind[i] == ParticleKind::Fluid && self.contains(&particles.position[i]) {
+                particles.kind[i] = self.role.kind();
+                particles.group[i] = self.group;
+                self.freeze(particles, i);
+                claimed += 1;
+            }
+        }
+        claimed
+    }
+
+    fn owns(&self, particles: &Particles<D>, i: usize) -> bool {
+        particles.kind[i] == self.role.kind() && particles.group[i] == self.group
+    }
+
+    /// The slots of the buffer's particles, in slot order.
+    fn collect_slots(&mut self, particles: &Particles<D>) {
+        let (kind, group) = (self.role.kind(), self.group);
+        self.slots.clear();
+        self.slots.extend(
+            (0..particles.len()).filter(|&i| particles.kind[i] == kind && particles.group[i] == group),
+        );
+    }
+
+    fn freezes(&self) -> bool {
+        matches!(self.velocity, Prescription::Frozen) || matches!(self.pressure, Prescription::Frozen)
+    }
+
+    /// Records particle i's current values if a quantity is frozen.
+    fn freeze(&mut self, particles: &Particles<D>, i: usize) {
+        if self.freezes() {
+            self.frozen
+                .insert(particles.id[i], (particles.velocity[i], particles.pressure[i]));
+        }
+    }
+
+    /// Sets the prescribed and frozen quantities of the buffer's particles.
+    fn impose(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) {
+        let first = !self.started;
+        self.started = true;
+        for &i in &self.slots {
+            let x = particles.position[i];
+            let frozen = self.frozen.get(&particles.id[i]).copied();
+            match &self.velocity {
+                Prescription::Prescribed(f) => particles.velocity[i] = f(&x, ctx.time),
+                Prescription::AtStart(f) if first => particles.velocity[i] = f(&x, ctx.time),
+                Prescription::Frozen => particles.velocity[i] = frozen.expect("frozen particle").0,
+                _ => {}
+            }
+            let pressure = match &self.pressure {
+                Prescription::Prescribed(f) => Some(f(&x, ctx.time)),
+                Prescription::AtStart(f) if first => Some(f(&x, ctx.time)),
+                Prescription::Frozen => Some(frozen.expect("frozen particle").1),
+                _ => None,
+            };
+            if let Some(p) = pressure {
+                particles.pressure[i] = p;
+                particles.density[i] = ctx.eos.density(p);
+            }
+        }
+    }
+
+    /// The new buffer particle R beyond the one at slot i that crossed into
+    /// the fluid, checked to lie in the buffer and at least `clearance` from
+    /// the buffer's other particles and those spawned before it.
+    fn respawn(
+        &self,
+        particles: &Particles<D>,
+        i: usize,
+        spawned: &[Particle<D>],
+        clearance: f64,
+    ) -> Result<Particle<D>, BoundaryError> {
+        let position = particles.position[i] + self.threshold.normal * self.width;
+        let crowded = self
+            .slots
+            .iter()
+            .map(|&k| (particles.id[k], particles.position[k]))
+            .chain(spawned.iter().map(|p| (u64::MAX, p.position)))
+            .find(|(_, x)| (x - position).norm() < clearance);
+        let problem = if !self.contains(&position) {
+            Some("would land outside the buffer".to_string())
+        } else {
+            crowded.map(|(id, _)| match id {
+                u64::MAX => format!("would land within {clearance:.3e} of another new particle"),
+                id => format!("would land within {clearance:.3e} of particle {id}"),
+            })
+        };
+        match problem {
+            Some(why) => Err(BoundaryError {
+                boundary: self.name.clone(),
+                id: Some(particles.id[i]),
+                message: format!(
+                    "the particle spawned for it at {:?} {why}: a buffer must be straight and of uniform width",
+                    position.as_slice()
+                ),
+            }),
+            None => Ok(Particle {
+                position,
+                kind: self.role.kind(),
+                group: self.group,
+                ..particles.get(i)
+            }),
+        }
+    }
+}
+
+impl<const D: usize> Boundary<D> for OpenBoundary<D> {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    fn before_rates(
+        &mut self,
+        particles: &mut Particles<D>,
+        _neighbours: &NeighbourList<D>,
+        ctx: &HookContext<D>,
+    ) -> HookResult {
+        self.collect_slots(particles);
+        self.impose(particles, ctx);
+        Ok(())
+    }
+
+    fn after_rates(
+        &mut self,
+        _particles: &Particles<D>,
+        rates: &mut [Rates<D>],
+        _ctx: &HookContext<D>,
+    ) -> HookResult {
+        let (hold_velocity, hold_pressure) = (self.velocity.is_held(), self.pressure.is_held());
+        for &i in &self.slots {
+            if hold_velocity {
+                rates[i].acceleration = Vector::zeros();
+            }
+            if hold_pressure {
+                rates[i].density_rate = 0.0;
+            }
+        }
+        Ok(())
+    }
+
+    /// The transitions of the module doc, serially in slot order.
+    ///
+    /// A new particle must keep at least a quarter of Δx from every other
+    /// particle of the buffer: closer, it would carry a kernel-sized spike of
+    /// density into the fluid (DESIGN.md §6, the respawn of an oblique or
+    /// narrowing inlet); the run stops with an error instead.
+    fn after_shifting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
+        let before = self.totals;
+        let clearance = 0.25 * ctx.parameters.particle_spacing;
+        self.collect_slots(particles);
+        let mut spawned = Vec::new();
+        let mut doomed = Vec::new();
+        for i in 0..particles.len() {
+            let x = particles.position[i];
+            let s = self.threshold.signed_distance(&x);
+            if self.owns(particles, i) {
+                if s <= 0.0 {
+                    let fresh = self.respawn(particles, i, &spawned, clearance)?;
+                    spawned.push(fresh);
+                    particles.kind[i] = ParticleKind::Fluid;
+                    particles.group[i] = 0;
+                    self.frozen.remove(&particles.id[i]);
+                    self.totals.to_fluid += 1;
+                    self.totals.mass_to_fluid += particles.mass[i];
+                } else if s > self.width {
+                    doomed.push(i);
+                }
+            } else if particles.kind[i] == ParticleKind::Fluid && self.contains(&x) {
+                particles.kind[i] = self.role.kind();
+                particles.group[i] = self.group;
+                self.freeze(particles, i);
+                self.totals.from_fluid += 1;
+                self.totals.mass_from_fluid += particles.mass[i];
+            }
+        }
+        for p in spawned {
+            let id = particles.push(p);
+            self.totals.created += 1;
+            self.totals.mass_created += p.mass;
+            if self.freezes() {
+                self.frozen.insert(id, (p.velocity, p.pressure));
+            }
+        }
+        for &i in doomed.iter().rev() {
+            self.totals.deleted += 1;
+            self.totals.mass_deleted += particles.mass[i];
+            self.frozen.remove(&particles.id[i]);
+            particles.swap_remove(i);
+        }
+        if let Some(log) = &self.log {
+            let crossed = self.totals.net_mass_into_fluid() - before.net_mass_into_fluid();
+            let sample = BufferSample {
+                time: ctx.time,
+                buffer_particles: (0..particles.len()).filter(|&i| self.owns(particles, i)).count(),
+                mass_flux: crossed / ctx.dt,
+                totals: self.totals,
+            };
+            log.lock().expect("buffer log lock").push(sample);
+        }
+        Ok(())
+    }
+}

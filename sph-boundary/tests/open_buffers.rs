@@ -1,0 +1,178 @@
+//! The transitions of an open boundary (paper §3), one step at a time: a
+//! buffer particle that crosses the threshold produces exactly one new
+//! buffer particle R beyond it with its state; one past the far end is
+//! deleted exactly once; a fluid particle that enters a buffer joins it;
+//! prescribed quantities hold against the rates. Hooks are called directly.
+
+use sph_boundary::{BufferRole, OpenBoundary, Prescription, Threshold};
+use sph_core::prelude::*;
+use sph_core::rates::Rates;
+
+const DX: f64 = 0.1;
+const R: f64 = 0.4;
+
+fn parameters() -> Parameters<2> {
+    Parameters::<2>::new(DX, 10.0, 1.0, 1.0)
+}
+
+fn context<'a>(
+    parameters: &'a Parameters<2>,
+    periodicity: &'a Periodicity<2>,
+    time: f64,
+) -> HookContext<'a, 2> {
+    HookContext {
+        time,
+        step: 0,
+        parameters,
+        eos: EquationOfState {
+            sound_speed: parameters.sound_speed,
+            reference_density: parameters.reference_density,
+            background_pressure: 0.0,
+        },
+        periodicity,
+        dt: 0.01,
+        terms: Terms::NONE,
+    }
+}
+
+fn particle(x: f64, y: f64, kind: ParticleKind, group: u32) -> Particle<2> {
+    Particle {
+        position: Vector::<2>::new(x, y),
+        velocity: Vector::<2>::new(0.7, -0.1),
+        density: 1000.5,
+        pressure: 50.0,
+        mass: 10.0,
+        kind,
+        group,
+    }
+}
+
+/// An inflow at x = 0 whose buffer is x ∈ [−R, 0).
+fn inflow() -> OpenBoundary<2> {
+    let threshold = Threshold::new(Vector::<2>::zeros(), Vector::<2>::new(-1.0, 0.0));
+    OpenBoundary::new("inlet", BufferRole::Inflow, 1, threshold, R)
+}
+
+/// An outflow at x = 1 whose buffer is x ∈ (1, 1 + R].
+fn outflow() -> OpenBoundary<2> {
+    let threshold = Threshold::new(Vector::<2>::new(1.0, 0.0), Vector::<2>::new(1.0, 0.0));
+    OpenBoundary::new("outlet", BufferRole::Outflow, 2, threshold, R)
+}
+
+#[test]
+fn a_particle_crossing_the_inflow_threshold_spawns_exactly_one_copy_r_upstream() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let crossing = particles.push(particle(0.01, 0.3, ParticleKind::Inflow, 1));
+    particles.push(particle(-0.2, 0.3, ParticleKind::Inflow, 1));
+    particles.push(particle(0.5, 0.3, ParticleKind::Fluid, 0));
+    let mut inlet = inflow();
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(particles.len(), 4, "exactly one particle is created");
+    let slot = |id: u64| particles.id.iter().position(|&k| k == id).unwrap();
+    let c = slot(crossing);
+    assert_eq!(particles.kind[c], ParticleKind::Fluid);
+    assert_eq!(particles.group[c], 0);
+    let new = particles.get(3);
+    assert_eq!(new.kind, ParticleKind::Inflow);
+    assert_eq!(new.group, 1);
+    assert!((new.position - Vector::<2>::new(0.01 - R, 0.3)).norm() < 1e-15);
+    let old = particles.get(c);
+    assert_eq!(
+        (new.velocity, new.density, new.pressure, new.mass),
+        (old.velocity, old.density, old.pressure, old.mass)
+    );
+    let totals = inlet.totals();
+    assert_eq!((totals.created, totals.to_fluid, totals.deleted), (1, 1, 0));
+    // A second call changes nothing: the new fluid particle is not counted again.
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(particles.len(), 4);
+    assert_eq!(inlet.totals(), totals);
+}
+
+#[test]
+fn a_particle_r_past_the_outflow_threshold_is_deleted_exactly_once() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    particles.push(particle(0.9, 0.3, ParticleKind::Fluid, 0));
+    let leaving = particles.push(particle(1.0 + R + 1e-9, 0.3, ParticleKind::Outflow, 2));
+    particles.push(particle(1.0 + R - 1e-9, 0.3, ParticleKind::Outflow, 2));
+    let entering = particles.push(particle(1.0 + 1e-9, 0.3, ParticleKind::Fluid, 0));
+    let mut outlet = outflow();
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(particles.len(), 3);
+    assert!(!particles.id.contains(&leaving));
+    let e = particles.id.iter().position(|&k| k == entering).unwrap();
+    assert_eq!(
+        (particles.kind[e], particles.group[e]),
+        (ParticleKind::Outflow, 2)
+    );
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(particles.len(), 3, "nothing is deleted twice");
+    let totals = outlet.totals();
+    assert_eq!((totals.deleted, totals.from_fluid, totals.created), (1, 1, 0));
+    assert_eq!(totals.mass_deleted, 10.0);
+}
+
+#[test]
+fn backflow_turns_fluid_into_inflow_and_deletes_what_leaves_upstream() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let back = particles.push(particle(-0.01, 0.3, ParticleKind::Fluid, 0));
+    particles.push(particle(-R - 0.01, 0.3, ParticleKind::Inflow, 1));
+    let mut inlet = inflow();
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(particles.len(), 1);
+    assert_eq!(particles.id[0], back);
+    assert_eq!(particles.kind[0], ParticleKind::Inflow);
+    let totals = inlet.totals();
+    assert_eq!((totals.from_fluid, totals.deleted), (1, 1));
+    assert_eq!(totals.net_mass_into_fluid(), -10.0);
+}
+
+#[test]
+fn a_respawn_onto_another_buffer_particle_is_an_error() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    particles.push(particle(0.01, 0.3, ParticleKind::Inflow, 1));
+    particles.push(particle(0.01 - R + 0.001, 0.3, ParticleKind::Inflow, 1));
+    let error = inflow().after_shifting(&mut particles, &ctx).unwrap_err();
+    assert!(error.to_string().contains("would land within"), "{error}");
+}
+
+#[test]
+fn prescribed_quantities_are_imposed_and_held_against_the_rates() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 2.0);
+    let mut particles = Particles::new();
+    particles.push(particle(-0.1, 0.3, ParticleKind::Inflow, 1));
+    particles.push(particle(0.5, 0.3, ParticleKind::Fluid, 0));
+    let mut inlet = inflow()
+        .velocity(Prescription::Prescribed(Box::new(|x, t| {
+            Vector::<2>::new(x.y * t, 0.0)
+        })))
+        .pressure(Prescription::Prescribed(Box::new(|x, _| 100.0 * x.y)));
+    let kernel = ScaledKernel::<WendlandC2, 2>::new(prm.smoothing_length());
+    let neighbours = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
+    inlet.before_rates(&mut particles, &neighbours, &ctx).unwrap();
+    assert!((particles.velocity[0] - Vector::<2>::new(0.6, 0.0)).norm() < 1e-12);
+    assert!((particles.pressure[0] - 30.0).abs() < 1e-12);
+    assert!((ctx.eos.pressure(particles.density[0]) - 30.0).abs() < 1e-9);
+    assert_eq!(
+        particles.velocity[1],
+        Vector::<2>::new(0.7, -0.1),
+        "fluid untouched"
+    );
+    let busy = Rates {
+        density_rate: 1.0,
+        acceleration: Vector::<2>::new(1.0, 1.0),
+    };
+    let mut rates = vec![busy; 2];
+    inlet.after_rates(&particles, &mut rates, &ctx).unwrap();
+    assert_eq!(rates[0], Rates::default());
+    assert_eq!(rates[1], busy);
+}
