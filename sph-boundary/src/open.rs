@@ -309,6 +309,27 @@ impl<const D: usize> OpenBoundary<D> {
         }
     }
 
+    /// Shifting never moves a fluid particle within R of the threshold into
+    /// the buffer.
+    ///
+    /// Decision: a fluid particle shifted across the threshold would join the
+    /// buffer and, carried back by the flow, spawn a second particle where the
+    /// buffer already has one (seen at an inflow's prescribed profile: a
+    /// spawn within 0.25Δx of another after 600 steps). Only the flow moves
+    /// particles across a threshold; the shift along it and away from it stays.
+    fn forbid_shifting_across(&self, particles: &mut Particles<D>) {
+        let away = -self.threshold.normal;
+        for i in 0..particles.len() {
+            if particles.kind[i].is_shifted() {
+                let x = particles.position[i];
+                let s = self.threshold.signed_distance(&x);
+                if s <= 0.0 && s > -self.width && self.threshold.spans(&x) {
+                    particles.shift_constraint[i] = particles.shift_constraint[i].and_no_inflow(away);
+                }
+            }
+        }
+    }
+
     /// The new buffer particle R beyond the one at slot i that crossed into
     /// the fluid, checked to lie in the buffer and at least `clearance` from
     /// the buffer's other particles and those spawned before it.
@@ -366,6 +387,10 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
     ) -> HookResult {
         self.collect_slots(particles);
         self.impose(particles, ctx);
+        // The constraints are read only by the shift that follows a shifting evaluation.
+        if ctx.terms.shifting {
+            self.forbid_shifting_across(particles);
+        }
         Ok(())
     }
 

@@ -204,7 +204,7 @@ impl<const D: usize> Wall<D> {
         self.near.dedup();
         for &f in &self.near {
             let n = self.solid.gradient(&particles.position[f]);
-            particles.shift_constraint[f] = ShiftConstraint::NoInflow(n);
+            particles.shift_constraint[f] = particles.shift_constraint[f].and_no_inflow(n);
         }
     }
 

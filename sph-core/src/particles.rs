@@ -36,6 +36,12 @@ impl ParticleKind {
         !matches!(self, ParticleKind::Wall)
     }
 
+    /// Whether the particle belongs to an open boundary's buffer.
+    #[inline]
+    pub fn is_buffer(self) -> bool {
+        matches!(self, ParticleKind::Inflow | ParticleKind::Outflow)
+    }
+
     /// Whether particle shifting (paper Eq. 6) moves this particle.
     ///
     /// Only fluid particles are shifted by the core; buffer particles take part
@@ -47,27 +53,42 @@ impl ParticleKind {
     }
 }
 
-/// How a boundary restricts the shift of a particle near it.
+/// How boundaries restrict the shift of a particle near them.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
 pub enum ShiftConstraint<const D: usize> {
     /// Shifted freely.
     #[default]
     Free,
-    /// Never shifted towards the solid with outward unit normal n: the part
-    /// of δr along −n is removed (next to a wall).
+    /// Never shifted towards the solid (or buffer) with outward unit normal
+    /// n: the part of δr along −n is removed.
     NoInflow(Vector<D>),
-    /// Shifted only perpendicular to the unit vector n (along a buffer's threshold).
-    Tangential(Vector<D>),
+    /// Never shifted towards either of two: a particle in a corner (a wall
+    /// meeting a wall, or a wall meeting an open boundary's threshold).
+    NoInflowEither(Vector<D>, Vector<D>),
 }
 
 impl<const D: usize> ShiftConstraint<D> {
+    /// This constraint and "never towards n": each boundary adds its own, in
+    /// its `before_rates`, without undoing another's. A third is dropped (a
+    /// particle within R of three faces at once has a far bigger problem
+    /// than its shift).
+    #[inline]
+    pub fn and_no_inflow(self, n: Vector<D>) -> Self {
+        match self {
+            ShiftConstraint::Free => ShiftConstraint::NoInflow(n),
+            ShiftConstraint::NoInflow(a) => ShiftConstraint::NoInflowEither(a, n),
+            either => either,
+        }
+    }
+
     /// The shift `dr` with the constraint applied.
     #[inline]
     pub fn apply(&self, dr: Vector<D>) -> Vector<D> {
+        let no_inflow = |dr: Vector<D>, n: &Vector<D>| dr - n * dr.dot(n).min(0.0);
         match self {
             ShiftConstraint::Free => dr,
-            ShiftConstraint::NoInflow(n) => dr - n * dr.dot(n).min(0.0),
-            ShiftConstraint::Tangential(n) => dr - n * dr.dot(n),
+            ShiftConstraint::NoInflow(n) => no_inflow(dr, n),
+            ShiftConstraint::NoInflowEither(a, b) => no_inflow(no_inflow(dr, a), b),
         }
     }
 }
@@ -317,9 +338,14 @@ mod tests {
         );
         let away = Vector::<2>::new(0.3, 0.2);
         assert_eq!(ShiftConstraint::NoInflow(n).apply(away), away);
+        // A corner: a wall below (n) and one to the right (−x).
+        let corner = ShiftConstraint::Free
+            .and_no_inflow(n)
+            .and_no_inflow(Vector::<2>::new(-1.0, 0.0));
+        assert_eq!(corner.apply(into_wall), Vector::<2>::zeros());
         assert_eq!(
-            ShiftConstraint::Tangential(n).apply(away),
-            Vector::<2>::new(0.3, 0.0)
+            corner.apply(Vector::<2>::new(-0.3, -0.2)),
+            Vector::<2>::new(-0.3, 0.0)
         );
     }
 

@@ -555,6 +555,7 @@ impl<const D: usize> Simulation<D> {
             viscous_term: p.viscous_term,
             body_force: p.body_force,
             inv_w_dx: 1.0 / w_dx,
+            min_determinant: p.min_renormalisation_determinant,
         }
     }
 

@@ -2,6 +2,7 @@
 
 #![allow(dead_code)]
 
+pub mod open_channel;
 pub mod tank;
 
 use sph_boundary::{wall_particles, Wall, WallCondition};
@@ -67,9 +68,20 @@ pub fn simulation(
 /// Mean of `value` over the fluid particles in each horizontal row of
 /// height `dx` starting at y = 0: (mean y, mean value) per row.
 pub fn row_means(p: &Particles<2>, dx: f64, rows: usize, value: impl Fn(usize) -> f64) -> Vec<(f64, f64)> {
+    row_means_in(p, dx, rows, value, |_| true)
+}
+
+/// [`row_means`] over the fluid particles at positions where `within` holds.
+pub fn row_means_in(
+    p: &Particles<2>,
+    dx: f64,
+    rows: usize,
+    value: impl Fn(usize) -> f64,
+    within: impl Fn(&Vector<2>) -> bool,
+) -> Vec<(f64, f64)> {
     let mut sums = vec![(0.0, 0.0, 0usize); rows];
     for i in 0..p.len() {
-        if p.kind[i] != ParticleKind::Fluid {
+        if p.kind[i] != ParticleKind::Fluid || !within(&p.position[i]) {
             continue;
         }
         let row = (p.position[i].y / dx).floor();

@@ -1,0 +1,115 @@
+//! A plane channel between no-slip plates with an inflow buffer upstream
+//! and an outflow buffer downstream, not periodic: the open-boundary scenes.
+
+use super::{simulation, WallSpec};
+use sph_boundary::{BufferLog, BufferRole, OpenBoundary, Prescription, WallCondition};
+use sph_core::prelude::*;
+use sph_geometry::{fluid_particles, Aabb, AxisBox, FluidParticle, Lattice, Point};
+
+/// Channel height H (m).
+pub const HEIGHT: f64 = 1.0;
+/// Length of the fluid region between the thresholds (m).
+pub const LENGTH: f64 = 3.0;
+
+/// What drives the channel and what its buffers impose.
+pub struct Settings {
+    /// Particles across the channel.
+    pub across: usize,
+    /// Kinematic viscosity (m²/s).
+    pub viscosity: f64,
+    /// Velocity scale of the parameters and c0/10 (m/s).
+    pub velocity_scale: f64,
+    /// Body force along the channel as a function of time (m/s²).
+    pub body_force: fn(f64) -> f64,
+    /// Initial velocity u(y) along the channel.
+    pub initial_velocity: fn(f64) -> f64,
+    /// The inflow's velocity prescription (evolved if `None`).
+    pub inflow_velocity: Option<fn(f64, f64) -> f64>,
+    /// The inflow's pressure prescription (evolved if `None`).
+    pub inflow_pressure: Option<f64>,
+    /// The outflow's pressure prescription (evolved if `None`).
+    pub outflow_pressure: Option<f64>,
+}
+
+fn plate(y0: f64, y1: f64, reach: f64) -> Box<AxisBox<2>> {
+    Box::new(AxisBox::new(
+        Point::<2>::new(-reach - 1.0, y0),
+        Point::<2>::new(LENGTH + reach + 1.0, y1),
+    ))
+}
+
+/// The channel, its buffers claimed from one lattice over [−R, L + R] × [0, H];
+/// returns the simulation and the (inflow, outflow) bookkeeping series.
+pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog) {
+    let dx = HEIGHT / settings.across as f64;
+    let mut parameters = Parameters::<2>::new(
+        dx,
+        10.0 * settings.velocity_scale,
+        settings.velocity_scale,
+        1000.0 * settings.viscosity,
+    );
+    parameters.body_force = Vector::<2>::new((settings.body_force)(0.0), 0.0);
+    let r = parameters.support_radius();
+    let region = AxisBox::new(Point::<2>::new(-r, 0.0), Point::<2>::new(LENGTH + r, HEIGHT));
+    let lattice = Lattice {
+        origin: Point::<2>::zeros(),
+        spacing: dx,
+    };
+    let fluid: Vec<FluidParticle<2>> = fluid_particles(&region, None, &lattice)
+        .into_iter()
+        .map(|position| FluidParticle {
+            position,
+            volume: dx * dx,
+        })
+        .collect();
+    let walls = vec![
+        WallSpec {
+            solid: plate(-1.0, 0.0, r),
+            condition: WallCondition::NoSlip,
+            velocity: Vector::zeros(),
+        },
+        WallSpec {
+            solid: plate(HEIGHT, HEIGHT + 1.0, r),
+            condition: WallCondition::NoSlip,
+            velocity: Vector::zeros(),
+        },
+    ];
+    let window = Aabb::new(
+        Point::<2>::new(-2.0 * r, -r),
+        Point::<2>::new(LENGTH + 2.0 * r, HEIGHT + r),
+    );
+    let initial = settings.initial_velocity;
+    let (mut sim, built) = simulation(
+        &fluid,
+        |_| 1000.0,
+        |x| Vector::<2>::new(initial(x.y), 0.0),
+        walls,
+        &window,
+        parameters,
+        Periodicity::none(),
+    );
+    for w in built {
+        sim.add_boundary(Box::new(w));
+    }
+    let upstream = sph_boundary::Threshold::new(Point::<2>::zeros(), Vector::<2>::new(-1.0, 0.0));
+    let mut inflow = OpenBoundary::new("inflow", BufferRole::Inflow, 10, upstream, r);
+    if let Some(profile) = settings.inflow_velocity {
+        inflow = inflow.velocity(Prescription::Prescribed(Box::new(move |x, t| {
+            Vector::<2>::new(profile(x.y, t), 0.0)
+        })));
+    }
+    if let Some(p) = settings.inflow_pressure {
+        inflow = inflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
+    }
+    let downstream = sph_boundary::Threshold::new(Point::<2>::new(LENGTH, 0.0), Vector::<2>::new(1.0, 0.0));
+    let mut outflow = OpenBoundary::new("outflow", BufferRole::Outflow, 11, downstream, r);
+    if let Some(p) = settings.outflow_pressure {
+        outflow = outflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
+    }
+    inflow.claim(sim.particles_mut());
+    outflow.claim(sim.particles_mut());
+    let logs = (inflow.record(), outflow.record());
+    sim.add_boundary(Box::new(inflow));
+    sim.add_boundary(Box::new(outflow));
+    (sim, logs.0, logs.1)
+}
