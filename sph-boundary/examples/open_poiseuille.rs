@@ -1,24 +1,31 @@
-//! A plane Poiseuille channel between an inflow and an outflow buffer, not
-//! periodic (a diagnostic of the open boundaries). Every half flow-through
-//! time it prints the relative L2 error of the profile in the middle against
-//! the parabola, the fluid particle count and the pressure at both
+//! A plane channel between an inflow and an outflow buffer, not periodic: a
+//! diagnostic of the open boundaries. Every flow-through time it prints the
+//! relative L2 error of the profile in the middle, the fluid particle count,
+//! the mean velocity of each kind of particle and the pressure at both
 //! thresholds; at the end, the buffers' bookkeeping. A step error is printed
 //! and ends the run with status 1.
 //!
-//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [prescribed|driven]
+//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|driven|plug]
 //!
-//! prescribed (default): the inflow imposes the parabola, the outflow p = 0;
-//! driven: a body force drives the flow, both buffers evolve.
+//! Re = u_max H/ν = 10, body force 8νu_max/H² along the channel, no-slip plates:
+//! - fed (default): the inflow imposes the parabola and p = 0, the outflow
+//!   evolves (the paper's open channel, Eq. 12, without its free surface);
+//! - driven: both buffers evolve;
+//! - plug: a uniform stream between free-slip plates, no body force, both
+//!   buffers evolve.
 
 #[path = "../tests/common/mod.rs"]
 mod common;
 
 use common::open_channel::{open_channel, Settings, HEIGHT, LENGTH};
 use common::{relative_l2, row_means_in};
+use sph_boundary::WallCondition;
 use sph_core::prelude::*;
 
-/// ν = 0.1, u_max = 1: Re = u_max H/ν = 10.
+/// ν = 0.1, u_max = 1.
 const NU: f64 = 0.1;
+/// The mean of the parabola 4y(H − y)/H².
+const MEAN: f64 = 2.0 / 3.0;
 
 fn parabola(y: f64, _t: f64) -> f64 {
     4.0 * y * (HEIGHT - y) / (HEIGHT * HEIGHT)
@@ -29,20 +36,27 @@ fn main() {
     let number = |k: usize, default: f64| args.get(k).map_or(default, |v| v.parse().expect("a number"));
     let across = number(0, 20.0) as usize;
     let passes = number(1, 10.0);
-    let driven = args.get(2).is_some_and(|v| v == "driven");
+    let mode = args.get(2).map_or("fed", |v| v.as_str());
+    let plug = mode == "plug";
+    let exact = move |y: f64| if plug { MEAN } else { parabola(y, 0.0) };
     let settings = Settings {
         across,
         viscosity: NU,
         velocity_scale: 1.0,
-        body_force: if driven { |_| 8.0 * NU } else { |_| 0.0 },
-        initial_velocity: |y| parabola(y, 0.0),
-        inflow_velocity: (!driven).then_some(parabola),
-        inflow_pressure: None,
-        outflow_pressure: (!driven).then_some(0.0),
+        body_force: if plug { |_| 0.0 } else { |_| 8.0 * NU },
+        initial_velocity: if plug { |_| MEAN } else { |y| parabola(y, 0.0) },
+        inflow_velocity: (mode == "fed").then_some(parabola),
+        inflow_pressure: (mode == "fed").then_some(0.0),
+        outflow_pressure: None,
+        walls: if plug {
+            WallCondition::FreeSlip
+        } else {
+            WallCondition::NoSlip
+        },
     };
     let (mut sim, inflow, outflow) = open_channel(&settings);
     let count0 = sim.particles().count(ParticleKind::Fluid);
-    let flow_through = LENGTH / (2.0 / 3.0);
+    let flow_through = LENGTH / MEAN;
     let dx = HEIGHT / across as f64;
     let mut next = 0.0;
     while sim.time() < passes * flow_through {
@@ -53,7 +67,7 @@ fn main() {
         if sim.time() < next {
             continue;
         }
-        next += 0.5 * flow_through;
+        next += flow_through;
         let p = sim.particles();
         let middle = row_means_in(
             p,
@@ -64,15 +78,24 @@ fn main() {
         );
         let at =
             |x0: f64| row_means_in(p, HEIGHT, 1, |i| p.pressure[i], |x| (x.x - x0).abs() < 2.0 * dx)[0].1;
+        let mean_u = |kind: ParticleKind| {
+            let of_kind: Vec<f64> = (0..p.len())
+                .filter(|&i| p.kind[i] == kind)
+                .map(|i| p.velocity[i].x)
+                .collect();
+            of_kind.iter().sum::<f64>() / of_kind.len() as f64
+        };
         let fluid = p.count(ParticleKind::Fluid);
         println!(
-            "t/T = {:6.2}  profile L2 {:.3} %  fluid {fluid} ({:+.2} %)  p(0) {:.1} Pa  p(L) {:.1} Pa  (analytic drop {:.1} Pa)",
+            "t/T = {:5.2}  L2 {:6.3} %  fluid {fluid} ({:+.2} %)  mean u: inflow {:.4} fluid {:.4} outflow {:.4} (exact {MEAN:.4})  p(0) {:7.1} Pa  p(L) {:7.1} Pa",
             sim.time() / flow_through,
-            100.0 * relative_l2(&middle, |y| parabola(y, 0.0)),
+            100.0 * relative_l2(&middle, exact),
             100.0 * (fluid as f64 / count0 as f64 - 1.0),
+            mean_u(ParticleKind::Inflow),
+            mean_u(ParticleKind::Fluid),
+            mean_u(ParticleKind::Outflow),
             at(0.0),
             at(LENGTH),
-            1000.0 * NU * 8.0 * LENGTH / (HEIGHT * HEIGHT),
         );
     }
     for (name, log) in [("inflow", inflow), ("outflow", outflow)] {

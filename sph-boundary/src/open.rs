@@ -24,6 +24,24 @@
 //!
 //! Every creation, deletion and change of kind is counted with its mass
 //! ([`BufferTotals`]), so that the fluid mass balance closes exactly.
+//!
+//! Decision: the buffer's far end sees a periodic continuation of the
+//! buffer. Each buffer particle has an image ([`ParticleKind::Image`]) at
+//! r + R n, placed and given the particle's state before every neighbour
+//! search, so that a particle at the far end has a full kernel support. The
+//! paper computes the buffer "in the same way as the particles at fluid
+//! zone" on its truncated support; there a plain parabolic profile
+//! u(y) x̂ has Σ_j (u_j − u_i)·∇W V_j ≈ u''h instead of zero (measured:
+//! dρ/dt = ±79 kg/m³/s at the far end of a Poiseuille inflow 20 particles
+//! across, 7900 Pa/s at c0 = 10), and the viscous term misses half of its
+//! stencil (30 % of the body force); new particles copy the state of those
+//! at the threshold, so each buffer transit adds its error to the next: the
+//! inflow of a driven channel lost 20 % of its mean velocity within 0.6
+//! flow-through times. The image continues the flow exactly where it is
+//! uniform along n, which is what copying a particle R upstream assumes.
+//! (Renormalized difference forms at the far end were tried: exact for
+//! linear fields only, they left the u''h error and made it worse near the
+//! walls.)
 
 use sph_core::prelude::*;
 use sph_core::rates::Rates;
@@ -129,6 +147,9 @@ pub struct BufferTotals {
     pub created: u64,
     /// Particles deleted past the buffer's far end.
     pub deleted: u64,
+    /// Spawns skipped because the buffer already had a particle there
+    /// ([`OpenBoundary`]'s `respawn`).
+    pub skipped: u64,
     /// Buffer particles that crossed the threshold into the fluid.
     pub to_fluid: u64,
     /// Fluid particles that crossed the threshold into the buffer.
@@ -180,6 +201,8 @@ pub struct OpenBoundary<const D: usize> {
     frozen: BTreeMap<u64, (Vector<D>, f64)>,
     /// Slots of the buffer's particles at the current rate evaluation.
     slots: Vec<usize>,
+    /// The source particle's id of each image, by the image's id.
+    images: BTreeMap<u64, u64>,
     /// Whether the `AtStart` values have been applied.
     started: bool,
     totals: BufferTotals,
@@ -201,6 +224,7 @@ impl<const D: usize> OpenBoundary<D> {
             pressure: Prescription::Evolved,
             frozen: BTreeMap::new(),
             slots: Vec::new(),
+            images: BTreeMap::new(),
             started: false,
             totals: BufferTotals::default(),
             log: None,
@@ -255,7 +279,59 @@ impl<const D: usize> OpenBoundary<D> {
                 claimed += 1;
             }
         }
+        self.rebuild_images(particles);
         claimed
+    }
+
+    /// Deletes the buffer's images and gives every buffer particle a new one.
+    fn rebuild_images(&mut self, particles: &mut Particles<D>) {
+        let group = self.group;
+        for i in (0..particles.len()).rev() {
+            if particles.kind[i] == ParticleKind::Image && particles.group[i] == group {
+                particles.swap_remove(i);
+            }
+        }
+        self.images.clear();
+        let shift = self.threshold.normal * self.width;
+        for i in 0..particles.len() {
+            if self.owns(particles, i) {
+                let image = Particle {
+                    position: particles.position[i] + shift,
+                    kind: ParticleKind::Image,
+                    ..particles.get(i)
+                };
+                let source = particles.id[i];
+                self.images.insert(particles.push(image), source);
+            }
+        }
+    }
+
+    /// Places every image R beyond its source with the source's state.
+    fn place_images(&self, particles: &mut Particles<D>) -> HookResult {
+        let slot_of: BTreeMap<u64, usize> = (0..particles.len())
+            .filter(|&i| self.owns(particles, i))
+            .map(|i| (particles.id[i], i))
+            .collect();
+        let shift = self.threshold.normal * self.width;
+        for i in 0..particles.len() {
+            if particles.kind[i] != ParticleKind::Image || particles.group[i] != self.group {
+                continue;
+            }
+            let source = self.images.get(&particles.id[i]).and_then(|id| slot_of.get(id));
+            let Some(&k) = source else {
+                return Err(BoundaryError {
+                    boundary: self.name.clone(),
+                    id: Some(particles.id[i]),
+                    message: "an image lost its buffer particle".to_string(),
+                });
+            };
+            particles.position[i] = particles.position[k] + shift;
+            particles.velocity[i] = particles.velocity[k];
+            particles.viscous_velocity[i] = particles.velocity[k];
+            particles.density[i] = particles.density[k];
+            particles.pressure[i] = particles.pressure[k];
+        }
+        Ok(())
     }
 
     fn owns(&self, particles: &Particles<D>, i: usize) -> bool {
@@ -309,68 +385,56 @@ impl<const D: usize> OpenBoundary<D> {
         }
     }
 
-    /// Shifting never moves a fluid particle within R of the threshold into
-    /// the buffer.
-    ///
-    /// Decision: a fluid particle shifted across the threshold would join the
-    /// buffer and, carried back by the flow, spawn a second particle where the
-    /// buffer already has one (seen at an inflow's prescribed profile: a
-    /// spawn within 0.25Δx of another after 600 steps). Only the flow moves
-    /// particles across a threshold; the shift along it and away from it stays.
-    fn forbid_shifting_across(&self, particles: &mut Particles<D>) {
-        let away = -self.threshold.normal;
-        for i in 0..particles.len() {
-            if particles.kind[i].is_shifted() {
-                let x = particles.position[i];
-                let s = self.threshold.signed_distance(&x);
-                if s <= 0.0 && s > -self.width && self.threshold.spans(&x) {
-                    particles.shift_constraint[i] = particles.shift_constraint[i].and_no_inflow(away);
-                }
-            }
-        }
-    }
-
     /// The new buffer particle R beyond the one at slot i that crossed into
-    /// the fluid, checked to lie in the buffer and at least `clearance` from
-    /// the buffer's other particles and those spawned before it.
+    /// the fluid; `None` where the buffer already has a particle within
+    /// `clearance` of that place (or one was just spawned there).
+    ///
+    /// Decision: such a spawn is skipped and counted
+    /// ([`BufferTotals::skipped`]). The far end of a buffer meets the images
+    /// of the particles at its threshold, whose sources do not see it; a far
+    /// particle can drift onto the spot an image holds, and the spawn that
+    /// replaces the image would then sit on top of it. The same happens when
+    /// shifting carries a fluid particle into the buffer and the flow carries
+    /// it back out. (Forbidding fluid to be shifted across a threshold
+    /// instead, as walls do, made the fluid next to it drift away from it:
+    /// the fluid of a body-driven channel lost 3 % of its particles and ran
+    /// 4 % fast within one flow-through time.) A particle closer than
+    /// a quarter of Δx to another would carry a density spike into the fluid;
+    /// skipping leaves the buffer as full as it was, and the mass balance
+    /// still closes because only what is created is counted. A new particle
+    /// outside the buffer (a widening or oblique inlet, DESIGN.md §6) is an
+    /// error.
     fn respawn(
         &self,
         particles: &Particles<D>,
         i: usize,
         spawned: &[Particle<D>],
         clearance: f64,
-    ) -> Result<Particle<D>, BoundaryError> {
+    ) -> Result<Option<Particle<D>>, BoundaryError> {
         let position = particles.position[i] + self.threshold.normal * self.width;
-        let crowded = self
-            .slots
-            .iter()
-            .map(|&k| (particles.id[k], particles.position[k]))
-            .chain(spawned.iter().map(|p| (u64::MAX, p.position)))
-            .find(|(_, x)| (x - position).norm() < clearance);
-        let problem = if !self.contains(&position) {
-            Some("would land outside the buffer".to_string())
-        } else {
-            crowded.map(|(id, _)| match id {
-                u64::MAX => format!("would land within {clearance:.3e} of another new particle"),
-                id => format!("would land within {clearance:.3e} of particle {id}"),
-            })
-        };
-        match problem {
-            Some(why) => Err(BoundaryError {
+        if !self.contains(&position) {
+            return Err(BoundaryError {
                 boundary: self.name.clone(),
                 id: Some(particles.id[i]),
                 message: format!(
-                    "the particle spawned for it at {:?} {why}: a buffer must be straight and of uniform width",
+                    "the particle spawned for it at {:?} would land outside the buffer: \
+                     a buffer must be straight and of uniform width",
                     position.as_slice()
                 ),
-            }),
-            None => Ok(Particle {
-                position,
-                kind: self.role.kind(),
-                group: self.group,
-                ..particles.get(i)
-            }),
+            });
         }
+        let crowded = self
+            .slots
+            .iter()
+            .map(|&k| particles.position[k])
+            .chain(spawned.iter().map(|p| p.position))
+            .any(|x| (x - position).norm() < clearance);
+        Ok((!crowded).then(|| Particle {
+            position,
+            kind: self.role.kind(),
+            group: self.group,
+            ..particles.get(i)
+        }))
     }
 }
 
@@ -379,18 +443,19 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         &self.name
     }
 
+    fn before_neighbours(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
+        self.collect_slots(particles);
+        self.impose(particles, ctx);
+        self.place_images(particles)
+    }
+
     fn before_rates(
         &mut self,
         particles: &mut Particles<D>,
         _neighbours: &NeighbourList<D>,
-        ctx: &HookContext<D>,
+        _ctx: &HookContext<D>,
     ) -> HookResult {
         self.collect_slots(particles);
-        self.impose(particles, ctx);
-        // The constraints are read only by the shift that follows a shifting evaluation.
-        if ctx.terms.shifting {
-            self.forbid_shifting_across(particles);
-        }
         Ok(())
     }
 
@@ -414,10 +479,8 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
 
     /// The transitions of the module doc, serially in slot order.
     ///
-    /// A new particle must keep at least a quarter of Δx from every other
-    /// particle of the buffer: closer, it would carry a kernel-sized spike of
-    /// density into the fluid (DESIGN.md §6, the respawn of an oblique or
-    /// narrowing inlet); the run stops with an error instead.
+    /// A new particle keeps at least a quarter of Δx from every other
+    /// particle of the buffer (see `respawn`).
     fn after_shifting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
         let before = self.totals;
         let clearance = 0.25 * ctx.parameters.particle_spacing;
@@ -429,8 +492,10 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             let s = self.threshold.signed_distance(&x);
             if self.owns(particles, i) {
                 if s <= 0.0 {
-                    let fresh = self.respawn(particles, i, &spawned, clearance)?;
-                    spawned.push(fresh);
+                    match self.respawn(particles, i, &spawned, clearance)? {
+                        Some(fresh) => spawned.push(fresh),
+                        None => self.totals.skipped += 1,
+                    }
                     particles.kind[i] = ParticleKind::Fluid;
                     particles.group[i] = 0;
                     self.frozen.remove(&particles.id[i]);
@@ -461,6 +526,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             self.frozen.remove(&particles.id[i]);
             particles.swap_remove(i);
         }
+        self.rebuild_images(particles);
         if let Some(log) = &self.log {
             let crossed = self.totals.net_mass_into_fluid() - before.net_mass_into_fluid();
             let sample = BufferSample {

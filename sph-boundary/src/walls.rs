@@ -2,7 +2,7 @@
 //! on a body (Marrone et al. 2013).
 //!
 //! Before every rate evaluation each wall particle w takes, from its fluid
-//! neighbours f (every integrated particle: fluid and buffers),
+//! neighbours f (fluid, buffers and the images of buffers),
 //!
 //!   ũ_w = Σ_f u_f W_wf / Σ_f W_wf,
 //!   p_w = [Σ_f p_f W_wf + (F − a_w)·Σ_f ρ_f r_wf W_wf] / Σ_f W_wf,  r_wf = r_w − r_f,
@@ -335,7 +335,7 @@ impl<const D: usize> FluidFit<D> {
         };
         for pair in neighbours.of(w) {
             let f = pair.j as usize;
-            if !p.kind[f].is_integrated() {
+            if !p.kind[f].carries_flow() {
                 continue;
             }
             let (wf, u) = (pair.w, p.velocity[f]);

@@ -2,7 +2,8 @@
 //! buffer particle that crosses the threshold produces exactly one new
 //! buffer particle R beyond it with its state; one past the far end is
 //! deleted exactly once; a fluid particle that enters a buffer joins it;
-//! prescribed quantities hold against the rates. Hooks are called directly.
+//! prescribed quantities hold against the rates; every buffer particle has
+//! one image R beyond it. Hooks are called directly.
 
 use sph_boundary::{BufferRole, OpenBoundary, Prescription, Threshold};
 use sph_core::prelude::*;
@@ -33,6 +34,13 @@ fn context<'a>(
         dt: 0.01,
         terms: Terms::NONE,
     }
+}
+
+/// Slots of the particles that are not images.
+fn real(particles: &Particles<2>) -> Vec<usize> {
+    (0..particles.len())
+        .filter(|&i| particles.kind[i] != ParticleKind::Image)
+        .collect()
 }
 
 fn particle(x: f64, y: f64, kind: ParticleKind, group: u32) -> Particle<2> {
@@ -69,12 +77,12 @@ fn a_particle_crossing_the_inflow_threshold_spawns_exactly_one_copy_r_upstream()
     particles.push(particle(0.5, 0.3, ParticleKind::Fluid, 0));
     let mut inlet = inflow();
     inlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(particles.len(), 4, "exactly one particle is created");
+    assert_eq!(real(&particles).len(), 4, "exactly one particle is created");
     let slot = |id: u64| particles.id.iter().position(|&k| k == id).unwrap();
     let c = slot(crossing);
     assert_eq!(particles.kind[c], ParticleKind::Fluid);
     assert_eq!(particles.group[c], 0);
-    let new = particles.get(3);
+    let new = particles.get(real(&particles)[3]);
     assert_eq!(new.kind, ParticleKind::Inflow);
     assert_eq!(new.group, 1);
     assert!((new.position - Vector::<2>::new(0.01 - R, 0.3)).norm() < 1e-15);
@@ -87,7 +95,7 @@ fn a_particle_crossing_the_inflow_threshold_spawns_exactly_one_copy_r_upstream()
     assert_eq!((totals.created, totals.to_fluid, totals.deleted), (1, 1, 0));
     // A second call changes nothing: the new fluid particle is not counted again.
     inlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(particles.len(), 4);
+    assert_eq!(real(&particles).len(), 4);
     assert_eq!(inlet.totals(), totals);
 }
 
@@ -102,7 +110,7 @@ fn a_particle_r_past_the_outflow_threshold_is_deleted_exactly_once() {
     let entering = particles.push(particle(1.0 + 1e-9, 0.3, ParticleKind::Fluid, 0));
     let mut outlet = outflow();
     outlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(particles.len(), 3);
+    assert_eq!(real(&particles).len(), 3);
     assert!(!particles.id.contains(&leaving));
     let e = particles.id.iter().position(|&k| k == entering).unwrap();
     assert_eq!(
@@ -110,7 +118,7 @@ fn a_particle_r_past_the_outflow_threshold_is_deleted_exactly_once() {
         (ParticleKind::Outflow, 2)
     );
     outlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(particles.len(), 3, "nothing is deleted twice");
+    assert_eq!(real(&particles).len(), 3, "nothing is deleted twice");
     let totals = outlet.totals();
     assert_eq!((totals.deleted, totals.from_fluid, totals.created), (1, 1, 0));
     assert_eq!(totals.mass_deleted, 10.0);
@@ -125,7 +133,7 @@ fn backflow_turns_fluid_into_inflow_and_deletes_what_leaves_upstream() {
     particles.push(particle(-R - 0.01, 0.3, ParticleKind::Inflow, 1));
     let mut inlet = inflow();
     inlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(particles.len(), 1);
+    assert_eq!(real(&particles).len(), 1);
     assert_eq!(particles.id[0], back);
     assert_eq!(particles.kind[0], ParticleKind::Inflow);
     let totals = inlet.totals();
@@ -134,14 +142,35 @@ fn backflow_turns_fluid_into_inflow_and_deletes_what_leaves_upstream() {
 }
 
 #[test]
-fn a_respawn_onto_another_buffer_particle_is_an_error() {
+fn a_respawn_onto_another_buffer_particle_is_skipped_and_counted() {
     let (prm, periodic) = (parameters(), Periodicity::none());
     let ctx = context(&prm, &periodic, 0.0);
     let mut particles = Particles::new();
     particles.push(particle(0.01, 0.3, ParticleKind::Inflow, 1));
     particles.push(particle(0.01 - R + 0.001, 0.3, ParticleKind::Inflow, 1));
-    let error = inflow().after_shifting(&mut particles, &ctx).unwrap_err();
-    assert!(error.to_string().contains("would land within"), "{error}");
+    let mut inlet = inflow();
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(
+        real(&particles).len(),
+        2,
+        "no particle is created on top of another"
+    );
+    let totals = inlet.totals();
+    assert_eq!((totals.created, totals.skipped, totals.to_fluid), (0, 1, 1));
+}
+
+#[test]
+fn a_respawn_outside_the_buffer_is_an_error() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    // A buffer 0.6 wide about y = 0, and one of its particles that drifted
+    // beyond its side before crossing: its spawn would be outside.
+    particles.push(particle(0.01, 0.35, ParticleKind::Inflow, 1));
+    let narrow = Threshold::new(Vector::<2>::zeros(), Vector::<2>::new(-1.0, 0.0)).within(0.3);
+    let mut inlet = OpenBoundary::new("narrow", BufferRole::Inflow, 1, narrow, R);
+    let error = inlet.after_shifting(&mut particles, &ctx).unwrap_err();
+    assert!(error.to_string().contains("outside the buffer"), "{error}");
 }
 
 #[test]
@@ -156,6 +185,7 @@ fn prescribed_quantities_are_imposed_and_held_against_the_rates() {
             Vector::<2>::new(x.y * t, 0.0)
         })))
         .pressure(Prescription::Prescribed(Box::new(|x, _| 100.0 * x.y)));
+    inlet.before_neighbours(&mut particles, &ctx).unwrap();
     let kernel = ScaledKernel::<WendlandC2, 2>::new(prm.smoothing_length());
     let neighbours = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
     inlet.before_rates(&mut particles, &neighbours, &ctx).unwrap();
@@ -175,4 +205,34 @@ fn prescribed_quantities_are_imposed_and_held_against_the_rates() {
     inlet.after_rates(&particles, &mut rates, &ctx).unwrap();
     assert_eq!(rates[0], Rates::default());
     assert_eq!(rates[1], busy);
+}
+
+#[test]
+fn every_buffer_particle_has_one_image_r_beyond_it_with_its_state() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    particles.push(particle(0.05, 0.3, ParticleKind::Fluid, 0));
+    particles.push(particle(-0.05, 0.3, ParticleKind::Fluid, 0));
+    particles.push(particle(-0.25, 0.4, ParticleKind::Fluid, 0));
+    let mut inlet = inflow();
+    assert_eq!(inlet.claim(&mut particles), 2);
+    let images: Vec<usize> = (0..particles.len())
+        .filter(|&i| particles.kind[i] == ParticleKind::Image)
+        .collect();
+    assert_eq!(images.len(), 2);
+    // The buffer particles move and change state; the images follow.
+    particles.position[1].x = -0.06;
+    particles.pressure[1] = 77.0;
+    inlet.before_neighbours(&mut particles, &ctx).unwrap();
+    let image = (0..particles.len())
+        .find(|&i| particles.kind[i] == ParticleKind::Image && (particles.position[i].y - 0.3).abs() < 1e-12)
+        .unwrap();
+    assert!((particles.position[image] - Vector::<2>::new(-0.06 - R, 0.3)).norm() < 1e-15);
+    assert_eq!(particles.pressure[image], 77.0);
+    assert_eq!(particles.group[image], 1);
+    // One more step of transitions rebuilds them: still one per buffer particle.
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    let count = |k: ParticleKind| particles.kind.iter().filter(|&&q| q == k).count();
+    assert_eq!(count(ParticleKind::Image), count(ParticleKind::Inflow));
 }

@@ -4,9 +4,10 @@
 //! [`Boundary`] and is called at three fixed points of every step,
 //!
 //! ```text
-//!   ┌─ rate evaluation (twice per leapfrog step, five times per RK4 step) ────────────┐
-//!   │  sort by cell → neighbour list → before_rates → renormalization → rates → after_rates │
-//!   └─────────────────────────────────────────────────────────────────────────────────┘
+//!   ┌─ rate evaluation (twice per leapfrog step, five times per RK4 step) ───────┐
+//!   │  equation of state → before_neighbours → sort by cell → neighbour list →     │
+//!   │  before_rates → renormalization → rates → after_rates                        │
+//!   └──────────────────────────────────────────────────────────────────────────────┘
 //!   kick/drift (integrator) → after_drift → shifting → after_shifting
 //! ```
 //!
@@ -76,6 +77,14 @@ pub type HookResult = Result<(), BoundaryError>;
 pub trait Boundary<const D: usize>: Send {
     /// A short name for logs and error messages.
     fn name(&self) -> &str;
+
+    /// Called at every rate evaluation after the equation of state, before
+    /// the neighbour search: a boundary places the particles it owns but the
+    /// integrator does not move (an open boundary's images). Must not add or
+    /// remove particles.
+    fn before_neighbours(&mut self, _particles: &mut Particles<D>, _ctx: &HookContext<D>) -> HookResult {
+        Ok(())
+    }
 
     /// Called at every rate evaluation after the neighbour list is built and
     /// the equation of state applied to integrated particles, before any

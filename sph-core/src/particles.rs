@@ -26,70 +26,81 @@ pub enum ParticleKind {
     Inflow,
     /// Outflow buffer particle (paper §3): evolved like fluid until deleted.
     Outflow,
+    /// The image of a buffer particle one buffer width beyond the buffer's
+    /// far end, so that the far end has a full kernel support: never
+    /// integrated, its position and state set by its open boundary before
+    /// every neighbour search.
+    Image,
 }
 
 impl ParticleKind {
-    /// Whether the integrator advances this particle with its rates
-    /// (everything but walls, whose motion is prescribed by their boundary).
+    /// Whether the integrator advances this particle with its rates (fluid
+    /// and buffers; walls and images are placed by their boundary).
     #[inline]
     pub fn is_integrated(self) -> bool {
+        matches!(
+            self,
+            ParticleKind::Fluid | ParticleKind::Inflow | ParticleKind::Outflow
+        )
+    }
+
+    /// Whether the particle carries the flow's state (fluid, buffers and
+    /// their images): what a wall extrapolates from.
+    #[inline]
+    pub fn carries_flow(self) -> bool {
         !matches!(self, ParticleKind::Wall)
     }
 
-    /// Whether the particle belongs to an open boundary's buffer.
-    #[inline]
-    pub fn is_buffer(self) -> bool {
-        matches!(self, ParticleKind::Inflow | ParticleKind::Outflow)
-    }
-
-    /// Whether particle shifting (paper Eq. 6) moves this particle.
+    /// Whether particle shifting (paper Eq. 6) moves this particle: fluid
+    /// only. Buffer particles take part as neighbours.
     ///
-    /// Only fluid particles are shifted by the core; buffer particles take part
-    /// as neighbours, and an open boundary may shift them along its threshold
-    /// in its own hook.
+    /// Decision: buffers are not shifted. Shifted along their threshold (the
+    /// remedy DESIGN.md §6 reports from a peer for gaps in buffers), the
+    /// inflow of a body-driven channel 20 particles across with a prescribed
+    /// parabola gathered particles towards the fast centre rows and the
+    /// fluid's mean velocity rose 60 % in 5 flow-through times; unshifted it
+    /// stayed within 4 % (`open_poiseuille` example, mode `fed`).
     #[inline]
     pub fn is_shifted(self) -> bool {
         matches!(self, ParticleKind::Fluid)
     }
 }
 
-/// How boundaries restrict the shift of a particle near them.
+/// How boundaries restrict the shift of a particle near them: at most two
+/// "never towards" normals (one wall, or two at a corner).
+///
+/// Each boundary adds its own restriction in `before_rates` without undoing
+/// another's; the core clears them before every evaluation. A third "never
+/// towards" normal is dropped: a particle within R of three faces at once
+/// has a far bigger problem than its shift.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, Default)]
-pub enum ShiftConstraint<const D: usize> {
-    /// Shifted freely.
-    #[default]
-    Free,
-    /// Never shifted towards the solid (or buffer) with outward unit normal
-    /// n: the part of δr along −n is removed.
-    NoInflow(Vector<D>),
-    /// Never shifted towards either of two: a particle in a corner (a wall
-    /// meeting a wall, or a wall meeting an open boundary's threshold).
-    NoInflowEither(Vector<D>, Vector<D>),
+pub struct ShiftConstraint<const D: usize> {
+    away_from: [Option<Vector<D>>; 2],
 }
 
 impl<const D: usize> ShiftConstraint<D> {
-    /// This constraint and "never towards n": each boundary adds its own, in
-    /// its `before_rates`, without undoing another's. A third is dropped (a
-    /// particle within R of three faces at once has a far bigger problem
-    /// than its shift).
+    /// No restriction.
+    pub const FREE: Self = Self {
+        away_from: [None, None],
+    };
+
+    /// This restriction and "never towards the solid (or buffer) whose
+    /// outward unit normal is n": the part of δr along −n is removed.
     #[inline]
-    pub fn and_no_inflow(self, n: Vector<D>) -> Self {
-        match self {
-            ShiftConstraint::Free => ShiftConstraint::NoInflow(n),
-            ShiftConstraint::NoInflow(a) => ShiftConstraint::NoInflowEither(a, n),
-            either => either,
+    pub fn and_no_inflow(mut self, n: Vector<D>) -> Self {
+        if let Some(slot) = self.away_from.iter_mut().find(|slot| slot.is_none()) {
+            *slot = Some(n);
         }
+        self
     }
 
-    /// The shift `dr` with the constraint applied.
+    /// The shift `dr` with the restrictions applied.
     #[inline]
-    pub fn apply(&self, dr: Vector<D>) -> Vector<D> {
-        let no_inflow = |dr: Vector<D>, n: &Vector<D>| dr - n * dr.dot(n).min(0.0);
-        match self {
-            ShiftConstraint::Free => dr,
-            ShiftConstraint::NoInflow(n) => no_inflow(dr, n),
-            ShiftConstraint::NoInflowEither(a, b) => no_inflow(no_inflow(dr, a), b),
+    pub fn apply(&self, mut dr: Vector<D>) -> Vector<D> {
+        for n in self.away_from.iter().flatten() {
+            dr -= n * dr.dot(n).min(0.0);
         }
+        dr
     }
 }
 
@@ -197,7 +208,7 @@ impl<const D: usize> Particles<D> {
         kind.push(p.kind);
         group.push(p.group);
         viscous_velocity.push(p.velocity);
-        shift_constraint.push(ShiftConstraint::Free);
+        shift_constraint.push(ShiftConstraint::FREE);
         id.push(*next_id);
         *next_id += 1;
         *next_id - 1
@@ -331,22 +342,21 @@ mod tests {
     fn shift_constraints_remove_the_forbidden_part() {
         let n = Vector::<2>::new(0.0, 1.0);
         let into_wall = Vector::<2>::new(0.3, -0.2);
-        assert_eq!(ShiftConstraint::Free.apply(into_wall), into_wall);
-        assert_eq!(
-            ShiftConstraint::NoInflow(n).apply(into_wall),
-            Vector::<2>::new(0.3, 0.0)
-        );
+        let free = ShiftConstraint::<2>::FREE;
+        assert_eq!(free.apply(into_wall), into_wall);
+        assert_eq!(free.and_no_inflow(n).apply(into_wall), Vector::<2>::new(0.3, 0.0));
         let away = Vector::<2>::new(0.3, 0.2);
-        assert_eq!(ShiftConstraint::NoInflow(n).apply(away), away);
+        assert_eq!(free.and_no_inflow(n).apply(away), away);
         // A corner: a wall below (n) and one to the right (−x).
-        let corner = ShiftConstraint::Free
-            .and_no_inflow(n)
-            .and_no_inflow(Vector::<2>::new(-1.0, 0.0));
+        let corner = free.and_no_inflow(n).and_no_inflow(Vector::<2>::new(-1.0, 0.0));
         assert_eq!(corner.apply(into_wall), Vector::<2>::zeros());
         assert_eq!(
             corner.apply(Vector::<2>::new(-0.3, -0.2)),
             Vector::<2>::new(-0.3, 0.0)
         );
+        // A third is dropped.
+        let crowded = corner.and_no_inflow(Vector::<2>::new(1.0, 0.0));
+        assert_eq!(crowded, corner);
     }
 
     #[test]

@@ -6,24 +6,9 @@
 //! the pair list once and feeds every accumulator, so adding a term costs no
 //! extra pass over memory. Only particle i is written: the result is the same
 //! on any number of threads.
-//!
-//! Decision: the particles of an open boundary's buffer (inflow, outflow)
-//! take the pressure gradient and the velocity divergence in their
-//! renormalized difference forms,
-//!   ⟨∇p⟩ᴸ_i = L_i Σ_j (p_j − p_i) ∇_i W_ij V_j,  ⟨∇·u⟩ᴸ_i = tr(Σ_j (u_j − u_i) ⊗ ∇_i W_ij V_j L_iᵀ),
-//! with L_i accumulated in the same pass. A buffer's far end has no
-//! neighbours beyond it: there the symmetric Σ(p_i + p_j)∇W pushes with a
-//! force of order p/R (DESIGN.md §6), and the plain divergence is wrong at
-//! first order. Both forms are exact for linear fields on any support. (The
-//! divergence keeps an error of order u''h from the curvature of a
-//! parabolic inflow on the one-sided support; a channel with a prescribed
-//! parabolic inflow 20 particles across first threw fluid back across the
-//! threshold at step 148 with the plain forms and at step 1541 with these.)
-//! Walls show u_wall to the divergence, as to the fluid's: their ghost
-//! velocity made the near-wall buffer rows worse.
 
 use crate::continuity_delta::ContinuitySums;
-use crate::math::{inverse, Matrix, Vector};
+use crate::math::Vector;
 use crate::momentum::{MomentumSums, ViscousTerm};
 use crate::neighbours::NeighbourList;
 use crate::particles::Particles;
@@ -64,8 +49,6 @@ pub struct RateConstants<const D: usize> {
     pub body_force: Vector<D>,
     /// 1/W(Δx) of the shifting law.
     pub inv_w_dx: f64,
-    /// |det M_i| below which L_i falls back to the identity.
-    pub min_determinant: f64,
 }
 
 /// Which terms a rate evaluation computes.
@@ -173,8 +156,6 @@ impl<const D: usize> Pass<'_, D> {
             .for_each(|(i, (r, s))| {
                 if kind[i].is_shifted() {
                     (*r, *s) = self.particle::<M, C, true>(i);
-                } else if kind[i].is_buffer() {
-                    *r = self.buffer_particle::<M, C>(i);
                 } else if kind[i].is_integrated() {
                     *r = self.particle::<M, C, false>(i).0;
                 }
@@ -184,66 +165,10 @@ impl<const D: usize> Pass<'_, D> {
     fn without_shift<const M: bool, const C: bool>(&self, rates: &mut [Rates<D>]) {
         let kind = &self.particles.kind;
         rates.par_iter_mut().enumerate().for_each(|(i, r)| {
-            if kind[i].is_buffer() {
-                *r = self.buffer_particle::<M, C>(i);
-            } else if kind[i].is_integrated() {
+            if kind[i].is_integrated() {
                 *r = self.particle::<M, C, false>(i).0;
             }
         });
-    }
-
-    /// The rates of a buffer particle, with the renormalized difference
-    /// forms of the module doc; viscous term, body force and density
-    /// diffusion as for the fluid.
-    fn buffer_particle<const M: bool, const C: bool>(&self, i: usize) -> Rates<D> {
-        let (particles, c) = (self.particles, self.constants);
-        let (u_i, rho_i, p_i) = (particles.velocity[i], particles.density[i], particles.pressure[i]);
-        let grad_rho_i = self.renormalised[i].density_gradient;
-        let mut correction = Matrix::<D>::zeros();
-        let mut pressure_differences = Vector::<D>::zeros();
-        let mut velocity_differences = Matrix::<D>::zeros();
-        let mut viscous = MomentumSums::<D>::new();
-        let mut diffusion = ContinuitySums::new();
-        for pair in self.neighbours.of(i) {
-            let j = pair.j as usize;
-            let grad_v = pair.grad_w() * (particles.mass[j] / particles.density[j]);
-            // M_i = Σ ∇W ⊗ r_ji V_j, r_ji = −r_ij.
-            correction -= grad_v * pair.r_ij.transpose();
-            let r2 = pair.distance_squared();
-            if M {
-                pressure_differences += grad_v * (particles.pressure[j] - p_i);
-                let shear_u_ji = particles.viscous_velocity[j] - u_i;
-                viscous.add_viscous(
-                    c.viscous_term,
-                    &shear_u_ji,
-                    &pair.r_ij,
-                    r2,
-                    c.regularisation,
-                    &grad_v,
-                );
-            }
-            if C {
-                velocity_differences += (particles.velocity[j] - u_i) * grad_v.transpose();
-                if particles.kind[j].is_integrated() {
-                    let (rho_j, grad_rho_j) = (particles.density[j], self.renormalised[j].density_gradient);
-                    diffusion.add_diffusion(rho_i, rho_j, &pair.r_ij, r2, &grad_rho_i, &grad_rho_j, &grad_v);
-                }
-            }
-        }
-        let l = inverse(&correction, c.min_determinant).unwrap_or_else(Matrix::identity);
-        Rates {
-            density_rate: if C {
-                let divergence = (velocity_differences * l.transpose()).trace();
-                diffusion.density_rate(rho_i, c.diffusion_scale) - rho_i * divergence
-            } else {
-                0.0
-            },
-            acceleration: if M {
-                viscous.acceleration(rho_i, c.viscosity, &c.body_force) - l * pressure_differences / rho_i
-            } else {
-                Vector::zeros()
-            },
-        }
     }
 
     /// One particle's sums over its neighbours: momentum if `M`, continuity

@@ -431,6 +431,13 @@ impl<const D: usize> Simulation<D> {
     /// `sort` re-sorts the particles by cell first.
     pub fn evaluate(&mut self, sort: bool, terms: Terms) -> Result<(), StepError> {
         self.apply_equation_of_state();
+        let count = self.particles.len();
+        self.call_hooks(|b, p, ctx| b.before_neighbours(p, ctx))?;
+        assert_eq!(
+            self.particles.len(),
+            count,
+            "a boundary added or removed particles in before_neighbours; do it in after_shifting"
+        );
         match self.parameters.kernel {
             KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort)?,
             KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort)?,
@@ -555,7 +562,6 @@ impl<const D: usize> Simulation<D> {
             viscous_term: p.viscous_term,
             body_force: p.body_force,
             inv_w_dx: 1.0 / w_dx,
-            min_determinant: p.min_renormalisation_determinant,
         }
     }
 
@@ -676,7 +682,7 @@ impl<const D: usize> Simulation<D> {
             .for_each(|(i, ((v, u), c))| {
                 if kind[i].is_integrated() {
                     *v = *u;
-                    *c = ShiftConstraint::Free;
+                    *c = ShiftConstraint::FREE;
                 }
             });
     }

@@ -29,6 +29,8 @@ pub struct Settings {
     pub inflow_pressure: Option<f64>,
     /// The outflow's pressure prescription (evolved if `None`).
     pub outflow_pressure: Option<f64>,
+    /// What the plates impose.
+    pub walls: WallCondition,
 }
 
 fn plate(y0: f64, y1: f64, reach: f64) -> Box<AxisBox<2>> {
@@ -65,12 +67,12 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
     let walls = vec![
         WallSpec {
             solid: plate(-1.0, 0.0, r),
-            condition: WallCondition::NoSlip,
+            condition: settings.walls,
             velocity: Vector::zeros(),
         },
         WallSpec {
             solid: plate(HEIGHT, HEIGHT + 1.0, r),
-            condition: WallCondition::NoSlip,
+            condition: settings.walls,
             velocity: Vector::zeros(),
         },
     ];
