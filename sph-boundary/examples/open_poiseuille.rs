@@ -5,7 +5,7 @@
 //! thresholds; at the end, the buffers' bookkeeping. A step error is printed
 //! and ends the run with status 1.
 //!
-//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|driven|plug]
+//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|driven|plug] [shift|noshift]
 //!
 //! Re = u_max H/ν = 10, body force 8νu_max/H² along the channel, no-slip plates:
 //! - fed (default): the inflow imposes the parabola and p = 0, the outflow
@@ -53,6 +53,7 @@ fn main() {
         } else {
             WallCondition::NoSlip
         },
+        shifting: args.get(3).is_none_or(|v| v != "noshift"),
     };
     let (mut sim, inflow, outflow) = open_channel(&settings);
     let count0 = sim.particles().count(ParticleKind::Fluid);

@@ -307,11 +307,28 @@ impl<const D: usize> OpenBoundary<D> {
     }
 
     /// Places every image R beyond its source with the source's state.
-    fn place_images(&self, particles: &mut Particles<D>) -> HookResult {
+    ///
+    /// Between two rounds of transitions particles keep moving: a buffer
+    /// particle that has crossed the threshold (s ≤ 0) is not yet fluid, and
+    /// one past the far end (s > R) not yet deleted. The first's image would
+    /// sit on the far-end particle that the last spawn put where it will
+    /// spawn again; the second stands where an image of a particle just
+    /// inside the threshold would. Such images are made weightless (zero
+    /// mass, so every sum over neighbours, which weighs by m_j/ρ_j, skips
+    /// them) until the transitions rebuild them. (Left in, the coincident
+    /// pairs of a lattice inflow threw the first fluid rows to 0.3 m/s
+    /// vertical velocity within six steps.)
+    fn place_images(&self, particles: &mut Particles<D>, spacing: f64) -> HookResult {
         let slot_of: BTreeMap<u64, usize> = (0..particles.len())
             .filter(|&i| self.owns(particles, i))
             .map(|i| (particles.id[i], i))
             .collect();
+        let leaving: Vec<Point<D>> = slot_of
+            .values()
+            .map(|&k| particles.position[k])
+            .filter(|x| self.threshold.signed_distance(x) > self.width)
+            .collect();
+        let clearance = 0.5 * spacing;
         let shift = self.threshold.normal * self.width;
         for i in 0..particles.len() {
             if particles.kind[i] != ParticleKind::Image || particles.group[i] != self.group {
@@ -325,11 +342,16 @@ impl<const D: usize> OpenBoundary<D> {
                     message: "an image lost its buffer particle".to_string(),
                 });
             };
-            particles.position[i] = particles.position[k] + shift;
+            let position = particles.position[k] + shift;
+            let s = self.threshold.signed_distance(&particles.position[k]);
+            let stood_in = leaving.iter().any(|x| (x - position).norm() < clearance);
+            let weighs = s > 0.0 && s <= self.width && !stood_in;
+            particles.position[i] = position;
             particles.velocity[i] = particles.velocity[k];
             particles.viscous_velocity[i] = particles.velocity[k];
             particles.density[i] = particles.density[k];
             particles.pressure[i] = particles.pressure[k];
+            particles.mass[i] = if weighs { particles.mass[k] } else { 0.0 };
         }
         Ok(())
     }
@@ -446,7 +468,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
     fn before_neighbours(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
         self.collect_slots(particles);
         self.impose(particles, ctx);
-        self.place_images(particles)
+        self.place_images(particles, ctx.parameters.particle_spacing)
     }
 
     fn before_rates(

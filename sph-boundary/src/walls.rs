@@ -335,7 +335,8 @@ impl<const D: usize> FluidFit<D> {
         };
         for pair in neighbours.of(w) {
             let f = pair.j as usize;
-            if !p.kind[f].carries_flow() {
+            // A weightless image (sph_boundary::open) carries nothing.
+            if !p.kind[f].carries_flow() || p.mass[f] == 0.0 {
                 continue;
             }
             let (wf, u) = (pair.w, p.velocity[f]);
@@ -356,13 +357,13 @@ impl<const D: usize> FluidFit<D> {
 
     /// The no-slip ghost velocity at depth d: the weighted least-squares fit
     /// u = u_wall + α s + β s² continued to s = −d, i.e. u_wall − α d + β d².
-    /// Where the neighbours span too few distances for a curvature (one row of
-    /// fluid), β = 0.
+    /// Where the neighbours span too few distances for a curvature, β = 0
+    /// ([`MIN_CURVATURE_CONDITION`]).
     fn ghost_velocity(&self, depth: f64, u_wall: &Vector<D>) -> Vector<D> {
         let [m2, m3, m4] = self.moments;
         let [b1, b2] = self.velocity_moments;
         let det = m2 * m4 - m3 * m3;
-        let (alpha, beta) = if det > 1e-6 * m2 * m4 {
+        let (alpha, beta) = if det > MIN_CURVATURE_CONDITION * m2 * m4 {
             ((b1 * m4 - b2 * m3) / det, (b2 * m2 - b1 * m3) / det)
         } else {
             (b1 / m2, Vector::zeros())
@@ -370,6 +371,20 @@ impl<const D: usize> FluidFit<D> {
         u_wall - alpha * depth + beta * (depth * depth)
     }
 }
+
+/// The least value of det/(m2 m4) = 1 − m3²/(m2 m4) (0 for neighbours at one
+/// distance from the wall, up to 1) at which the ghost velocity's fit takes a
+/// curvature.
+///
+/// Decision: 0.01, i.e. the neighbours must span distinctly more than one
+/// row. The deepest wall layers see only the first fluid row, at the edge of
+/// their support; a fit of α and β to one row jittered by 1e-4 Δx is
+/// singular, and with the former bound of 1e-6 it threw the first fluid row
+/// of a channel inflow to 0.3 m/s of vertical velocity within six steps. The
+/// periodic channel flows are unchanged by the new bound (Poiseuille 0.221 %
+/// at 20 across), and the hydrostatic tank's residual kinetic energy fell
+/// from 3.4e-7 to 1.3e-9 gH.
+pub const MIN_CURVATURE_CONDITION: f64 = 0.01;
 
 /// Wall particles of `group` at the reference density from generated positions.
 pub fn wall_particles<const D: usize>(
@@ -391,6 +406,54 @@ pub fn wall_particles<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Samples (s, u, W) of a velocity along the wall normal.
+    fn fit(samples: &[(f64, f64, f64)]) -> FluidFit<2> {
+        let mut fit = FluidFit {
+            weight: 0.0,
+            pressure: 0.0,
+            density_offset: Vector::zeros(),
+            velocity: Vector::zeros(),
+            moments: [0.0; 3],
+            velocity_moments: [Vector::zeros(); 2],
+        };
+        for &(s, u, w) in samples {
+            let u = Vector::<2>::new(u, 0.0);
+            fit.weight += w;
+            fit.velocity += u * w;
+            fit.moments[0] += s * s * w;
+            fit.moments[1] += s * s * s * w;
+            fit.moments[2] += s * s * s * s * w;
+            fit.velocity_moments[0] += u * (s * w);
+            fit.velocity_moments[1] += u * (s * s * w);
+        }
+        fit
+    }
+
+    #[test]
+    fn the_ghost_velocity_continues_a_parabola_through_the_wall() {
+        // u = 4s(1 − s) sampled on three rows: the ghost at depth d is 4(−d)(1 + d).
+        let profile = |s: f64| 4.0 * s * (1.0 - s);
+        let rows = [(0.025, 1.0), (0.075, 0.6), (0.125, 0.2)];
+        let samples: Vec<_> = rows.iter().map(|&(s, w)| (s, profile(s), w)).collect();
+        let ghost = fit(&samples).ghost_velocity(0.075, &Vector::zeros());
+        assert!((ghost.x - profile(-0.075)).abs() < 1e-12, "{}", ghost.x);
+    }
+
+    #[test]
+    fn one_jittered_row_gives_a_linear_ghost_not_a_singular_curvature() {
+        // A deep wall particle sees the first row only, two of its particles
+        // 0.25 % apart in s and 1e-4 apart in u (the jitter seen in a channel
+        // inflow): no curvature can be told from it.
+        let samples = [(0.025, 0.0975, 1.0), (0.0250625, 0.0976, 1.0)];
+        let ghost = fit(&samples).ghost_velocity(0.175, &Vector::zeros());
+        let linear = -0.0975 / 0.025 * 0.175;
+        assert!(
+            (ghost.x - linear).abs() < 1e-3 * linear.abs(),
+            "{} vs {linear}",
+            ghost.x
+        );
+    }
 
     #[test]
     fn force_coefficients_follow_eq_15() {

@@ -4,9 +4,10 @@
 //! ρ g (H − y) at every depth, and the kinetic energy per unit mass is below
 //! 1e-5 gH.
 //!
-//! The tank is 50 particles deep, c0 = 20 √(gH). The pressure of the surface
-//! row is the worst: its truncated kernel leaves it about 0.4 ρ g Δx above
-//! ρ g (H − y) (+1.06 % of ρgH at 40 deep, +0.82 % at 50: it falls with Δx).
+//! The tank is 50 particles deep, c0 = 20 √(gH). Measured: +0.833 % of ρgH,
+//! kinetic energy 1.3e-9 gH. The pressure of the surface row is the worst:
+//! its truncated kernel leaves it about 0.4 ρ g Δx above ρ g (H − y) (+1.06 %
+//! of ρgH at 40 deep, +0.83 % at 50: it falls with Δx).
 //!
 //! Decision: the tank runs without particle shifting. A fluid at rest needs
 //! none, and this test checks the wall condition. With shifting on, the

@@ -31,6 +31,8 @@ pub struct Settings {
     pub outflow_pressure: Option<f64>,
     /// What the plates impose.
     pub walls: WallCondition,
+    /// Particle shifting on or off.
+    pub shifting: bool,
 }
 
 fn plate(y0: f64, y1: f64, reach: f64) -> Box<AxisBox<2>> {
@@ -51,6 +53,7 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
         1000.0 * settings.viscosity,
     );
     parameters.body_force = Vector::<2>::new((settings.body_force)(0.0), 0.0);
+    parameters.shifting.enabled = settings.shifting;
     let r = parameters.support_radius();
     let region = AxisBox::new(Point::<2>::new(-r, 0.0), Point::<2>::new(LENGTH + r, HEIGHT));
     let lattice = Lattice {
