@@ -317,6 +317,17 @@ struct FluidFit<const D: usize> {
 }
 
 impl<const D: usize> FluidFit<D> {
+    fn empty() -> Self {
+        Self {
+            weight: 0.0,
+            pressure: 0.0,
+            density_offset: Vector::zeros(),
+            velocity: Vector::zeros(),
+            moments: [0.0; 3],
+            velocity_moments: [Vector::zeros(); 2],
+        }
+    }
+
     fn gather(
         p: &Particles<D>,
         neighbours: &NeighbourList<D>,
@@ -325,34 +336,33 @@ impl<const D: usize> FluidFit<D> {
         depth: f64,
         u_wall: &Vector<D>,
     ) -> Self {
-        let mut fit = Self {
-            weight: 0.0,
-            pressure: 0.0,
-            density_offset: Vector::zeros(),
-            velocity: Vector::zeros(),
-            moments: [0.0; 3],
-            velocity_moments: [Vector::zeros(); 2],
-        };
+        let mut fit = Self::empty();
         for pair in neighbours.of(w) {
             let f = pair.j as usize;
             // A weightless image (sph_boundary::open) carries nothing.
             if !p.kind[f].carries_flow() || p.mass[f] == 0.0 {
                 continue;
             }
-            let (wf, u) = (pair.w, p.velocity[f]);
+            let wf = pair.w;
             fit.weight += wf;
             fit.pressure += p.pressure[f] * wf;
             fit.density_offset += pair.r_ij * (p.density[f] * wf);
-            fit.velocity += u * wf;
             let s = normal.dot(&(-pair.r_ij)) - depth;
-            let s2 = s * s;
-            fit.moments[0] += s2 * wf;
-            fit.moments[1] += s2 * s * wf;
-            fit.moments[2] += s2 * s2 * wf;
-            fit.velocity_moments[0] += (u - u_wall) * (s * wf);
-            fit.velocity_moments[1] += (u - u_wall) * (s2 * wf);
+            fit.add_velocity(s, &p.velocity[f], u_wall, wf);
         }
         fit
+    }
+
+    /// Adds a neighbour at distance s from the surface with velocity u and
+    /// kernel weight W to the velocity sums.
+    fn add_velocity(&mut self, s: f64, u: &Vector<D>, u_wall: &Vector<D>, w: f64) {
+        let s2 = s * s;
+        self.velocity += u * w;
+        self.moments[0] += s2 * w;
+        self.moments[1] += s2 * s * w;
+        self.moments[2] += s2 * s2 * w;
+        self.velocity_moments[0] += (u - u_wall) * (s * w);
+        self.velocity_moments[1] += (u - u_wall) * (s2 * w);
     }
 
     /// The no-slip ghost velocity at depth d: the weighted least-squares fit
@@ -409,23 +419,9 @@ mod tests {
 
     /// Samples (s, u, W) of a velocity along the wall normal.
     fn fit(samples: &[(f64, f64, f64)]) -> FluidFit<2> {
-        let mut fit = FluidFit {
-            weight: 0.0,
-            pressure: 0.0,
-            density_offset: Vector::zeros(),
-            velocity: Vector::zeros(),
-            moments: [0.0; 3],
-            velocity_moments: [Vector::zeros(); 2],
-        };
+        let mut fit = FluidFit::empty();
         for &(s, u, w) in samples {
-            let u = Vector::<2>::new(u, 0.0);
-            fit.weight += w;
-            fit.velocity += u * w;
-            fit.moments[0] += s * s * w;
-            fit.moments[1] += s * s * s * w;
-            fit.moments[2] += s * s * s * s * w;
-            fit.velocity_moments[0] += u * (s * w);
-            fit.velocity_moments[1] += u * (s * s * w);
+            fit.add_velocity(s, &Vector::<2>::new(u, 0.0), &Vector::zeros(), w);
         }
         fit
     }
