@@ -5,11 +5,13 @@
 //! thresholds; at the end, the buffers' bookkeeping. A step error is printed
 //! and ends the run with status 1.
 //!
-//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|driven|plug] [shift|noshift]
+//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|driven|plug] [shift|noshift]
 //!
 //! Re = u_max H/ν = 10, body force 8νu_max/H² along the channel, no-slip plates:
 //! - fed (default): the inflow imposes the parabola and p = 0, the outflow
-//!   evolves (the paper's open channel, Eq. 12, without its free surface);
+//!   imposes p = 0 and evolves the velocity (the open-Poiseuille test);
+//! - zero-gradient: as fed, but the outflow evolves its pressure too (the
+//!   paper's outflow; between plates nothing then holds the fluid's mass);
 //! - driven: both buffers evolve;
 //! - plug: a uniform stream between free-slip plates, no body force, both
 //!   buffers evolve.
@@ -38,6 +40,7 @@ fn main() {
     let passes = number(1, 10.0);
     let mode = args.get(2).map_or("fed", |v| v.as_str());
     let plug = mode == "plug";
+    let fed = mode == "fed" || mode == "zero-gradient";
     let exact = move |y: f64| if plug { MEAN } else { parabola(y, 0.0) };
     let settings = Settings {
         across,
@@ -45,9 +48,9 @@ fn main() {
         velocity_scale: 1.0,
         body_force: if plug { |_| 0.0 } else { |_| 8.0 * NU },
         initial_velocity: if plug { |_| MEAN } else { |y| parabola(y, 0.0) },
-        inflow_velocity: (mode == "fed").then_some(parabola),
-        inflow_pressure: (mode == "fed").then_some(0.0),
-        outflow_pressure: None,
+        inflow_velocity: fed.then_some(parabola),
+        inflow_pressure: fed.then_some(0.0),
+        outflow_pressure: (mode == "fed").then_some(0.0),
         walls: if plug {
             WallCondition::FreeSlip
         } else {
