@@ -5,13 +5,14 @@
 //! thresholds; at the end, the buffers' bookkeeping. A step error is printed
 //! and ends the run with status 1.
 //!
-//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|driven|plug] [shift|noshift]
+//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|pressure|driven|plug] [shift|noshift]
 //!
 //! Re = u_max H/ν = 10, body force 8νu_max/H² along the channel, no-slip plates:
 //! - fed (default): the inflow imposes the parabola and p = 0, the outflow
 //!   imposes p = 0 and evolves the velocity (the open-Poiseuille test);
 //! - zero-gradient: as fed, but the outflow evolves its pressure too (the
 //!   paper's outflow; between plates nothing then holds the fluid's mass);
+//! - pressure: both buffers impose p = 0 and evolve the velocity;
 //! - driven: both buffers evolve;
 //! - plug: a uniform stream between free-slip plates, no body force, both
 //!   buffers evolve.
@@ -49,8 +50,8 @@ fn main() {
         body_force: if plug { |_| 0.0 } else { |_| 8.0 * NU },
         initial_velocity: if plug { |_| MEAN } else { |y| parabola(y, 0.0) },
         inflow_velocity: fed.then_some(parabola),
-        inflow_pressure: fed.then_some(0.0),
-        outflow_pressure: (mode == "fed").then_some(0.0),
+        inflow_pressure: (fed || mode == "pressure").then_some(0.0),
+        outflow_pressure: (mode == "fed" || mode == "pressure").then_some(0.0),
         walls: if plug {
             WallCondition::FreeSlip
         } else {
