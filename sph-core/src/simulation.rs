@@ -243,6 +243,19 @@ impl<const D: usize> Simulation<D> {
         &self.parameters
     }
 
+    /// Sets the body force per unit mass F from the next rate evaluation on:
+    /// a forcing that varies in time is set before every step, at the step's
+    /// midpoint t + Δt/2 (where the leapfrog evaluates the momentum). Panics
+    /// on a non-finite force.
+    pub fn set_body_force(&mut self, force: Vector<D>) {
+        assert!(
+            force.iter().all(|f| f.is_finite()),
+            "body force must be finite, got {:?}",
+            force.as_slice()
+        );
+        self.parameters.body_force = force;
+    }
+
     /// The equation of state in force.
     pub fn eos(&self) -> EquationOfState {
         self.eos
