@@ -3,6 +3,7 @@
 #![allow(dead_code)]
 
 pub mod open_channel;
+pub mod open_channel_flow;
 pub mod tank;
 
 use sph_boundary::{wall_particles, Wall, WallCondition};
