@@ -5,6 +5,11 @@
 //!     cargo run --release -p sph-boundary --example open_channel_flow -- [Re] [ACROSS] [END] [proposed|federico]
 //!
 //! Re (10), ACROSS: particles across the depth (32), END: t√(g/H) (100).
+//!
+//! Not yet within the paper's accuracy: at Re = 10, 32 across, the MSEP is
+//! 0.023 % at t√(g/H) = 5 and 0.55 % at 10, after which the rows next to the
+//! bed reverse near the outflow and the channel fills (`federico`: 0.069 %
+//! at 10, then a frozen inflow particle enters the bed).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
