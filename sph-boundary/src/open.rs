@@ -203,6 +203,10 @@ pub struct OpenBoundary<const D: usize> {
     slots: Vec<usize>,
     /// The source particle's id of each image, by the image's id.
     images: BTreeMap<u64, u64>,
+    /// (id, slot) of the buffer's particles, sorted by id, reused by `place_images`.
+    slot_of_id: Vec<(u64, usize)>,
+    /// Positions of the buffer's particles past its far end, reused likewise.
+    leaving: Vec<Point<D>>,
     /// Whether the `AtStart` values have been applied.
     started: bool,
     totals: BufferTotals,
@@ -225,6 +229,8 @@ impl<const D: usize> OpenBoundary<D> {
             frozen: BTreeMap::new(),
             slots: Vec::new(),
             images: BTreeMap::new(),
+            slot_of_id: Vec::new(),
+            leaving: Vec::new(),
             started: false,
             totals: BufferTotals::default(),
             log: None,
@@ -318,24 +324,46 @@ impl<const D: usize> OpenBoundary<D> {
     /// them) until the transitions rebuild them. (Left in, the coincident
     /// pairs of a lattice inflow threw the first fluid rows to 0.3 m/s
     /// vertical velocity within six steps.)
-    fn place_images(&self, particles: &mut Particles<D>, spacing: f64) -> HookResult {
-        let slot_of: BTreeMap<u64, usize> = (0..particles.len())
-            .filter(|&i| self.owns(particles, i))
-            .map(|i| (particles.id[i], i))
-            .collect();
-        let leaving: Vec<Point<D>> = slot_of
-            .values()
-            .map(|&k| particles.position[k])
-            .filter(|x| self.threshold.signed_distance(x) > self.width)
-            .collect();
+    fn place_images(&mut self, particles: &mut Particles<D>, spacing: f64) -> HookResult {
+        let (mut slot_of_id, mut leaving) = (
+            std::mem::take(&mut self.slot_of_id),
+            std::mem::take(&mut self.leaving),
+        );
+        slot_of_id.clear();
+        slot_of_id.extend(self.slots.iter().map(|&k| (particles.id[k], k)));
+        slot_of_id.sort_unstable();
+        leaving.clear();
+        leaving.extend(
+            self.slots
+                .iter()
+                .map(|&k| particles.position[k])
+                .filter(|x| self.threshold.signed_distance(x) > self.width),
+        );
+        let result = self.place_images_with(particles, spacing, &slot_of_id, &leaving);
+        (self.slot_of_id, self.leaving) = (slot_of_id, leaving);
+        result
+    }
+
+    fn place_images_with(
+        &self,
+        particles: &mut Particles<D>,
+        spacing: f64,
+        slot_of_id: &[(u64, usize)],
+        leaving: &[Point<D>],
+    ) -> HookResult {
         let clearance = 0.5 * spacing;
         let shift = self.threshold.normal * self.width;
         for i in 0..particles.len() {
             if particles.kind[i] != ParticleKind::Image || particles.group[i] != self.group {
                 continue;
             }
-            let source = self.images.get(&particles.id[i]).and_then(|id| slot_of.get(id));
-            let Some(&k) = source else {
+            let source = self.images.get(&particles.id[i]).and_then(|id| {
+                slot_of_id
+                    .binary_search_by_key(id, |&(source, _)| source)
+                    .ok()
+                    .map(|at| slot_of_id[at].1)
+            });
+            let Some(k) = source else {
                 return Err(BoundaryError {
                     boundary: self.name.clone(),
                     id: Some(particles.id[i]),
