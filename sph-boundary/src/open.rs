@@ -435,6 +435,24 @@ impl<const D: usize> OpenBoundary<D> {
         }
     }
 
+    /// A buffer narrower than the kernel support R = κh leaves the first fluid
+    /// particles past its threshold with a truncated support (paper §3: the
+    /// buffer covers "a region as wide as the radius of the kernel support").
+    fn check_width(&self, support_radius: f64) -> HookResult {
+        if self.width < support_radius * (1.0 - 1e-12) {
+            return Err(BoundaryError {
+                boundary: self.name.clone(),
+                id: None,
+                message: format!(
+                    "buffer width {:.6e} m is narrower than the kernel support R = κh = {:.6e} m; \
+                     make it at least R",
+                    self.width, support_radius
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// The new buffer particle R beyond the one at slot i that crossed into
     /// the fluid; `None` where the buffer already has a particle within
     /// `clearance` of that place (or one was just spawned there).
@@ -494,6 +512,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
     }
 
     fn before_neighbours(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
+        self.check_width(ctx.parameters.support_radius())?;
         self.collect_slots(particles);
         self.impose(particles, ctx);
         self.place_images(particles, ctx.parameters.particle_spacing)

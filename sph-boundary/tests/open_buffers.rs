@@ -236,3 +236,20 @@ fn every_buffer_particle_has_one_image_r_beyond_it_with_its_state() {
     let count = |k: ParticleKind| particles.kind.iter().filter(|&&q| q == k).count();
     assert_eq!(count(ParticleKind::Image), count(ParticleKind::Inflow));
 }
+
+#[test]
+fn a_buffer_narrower_than_the_kernel_support_is_refused_with_both_widths() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let threshold = Threshold::new(Vector::<2>::zeros(), Vector::<2>::new(-1.0, 0.0));
+    // R = κh = 2 × 2Δx = 0.4 here.
+    let mut narrow = OpenBoundary::new("inlet", BufferRole::Inflow, 1, threshold, 0.3);
+    let mut particles = Particles::new();
+    particles.push(particle(-0.1, 0.3, ParticleKind::Inflow, 1));
+    let error = narrow.before_neighbours(&mut particles, &ctx).unwrap_err();
+    let text = error.to_string();
+    assert!(text.starts_with("inlet: buffer width 3.000000e-1 m"), "{text}");
+    assert!(text.contains("R = κh = 4.000000e-1 m"), "{text}");
+    let mut wide = inflow();
+    assert!(wide.before_neighbours(&mut particles, &ctx).is_ok());
+}
