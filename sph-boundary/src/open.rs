@@ -325,32 +325,24 @@ impl<const D: usize> OpenBoundary<D> {
     /// pairs of a lattice inflow threw the first fluid rows to 0.3 m/s
     /// vertical velocity within six steps.)
     fn place_images(&mut self, particles: &mut Particles<D>, spacing: f64) -> HookResult {
-        let (mut slot_of_id, mut leaving) = (
-            std::mem::take(&mut self.slot_of_id),
-            std::mem::take(&mut self.leaving),
-        );
-        slot_of_id.clear();
-        slot_of_id.extend(self.slots.iter().map(|&k| (particles.id[k], k)));
-        slot_of_id.sort_unstable();
-        leaving.clear();
-        leaving.extend(
+        self.slot_of_id.clear();
+        self.slot_of_id
+            .extend(self.slots.iter().map(|&k| (particles.id[k], k)));
+        self.slot_of_id.sort_unstable();
+        self.leaving.clear();
+        self.leaving.extend(
             self.slots
                 .iter()
                 .map(|&k| particles.position[k])
                 .filter(|x| self.threshold.signed_distance(x) > self.width),
         );
-        let result = self.place_images_with(particles, spacing, &slot_of_id, &leaving);
-        (self.slot_of_id, self.leaving) = (slot_of_id, leaving);
-        result
+        self.copy_sources_to_images(particles, spacing)
     }
 
-    fn place_images_with(
-        &self,
-        particles: &mut Particles<D>,
-        spacing: f64,
-        slot_of_id: &[(u64, usize)],
-        leaving: &[Point<D>],
-    ) -> HookResult {
+    /// The loop of [`Self::place_images`], over the sorted slots and the
+    /// leaving positions it has just gathered.
+    fn copy_sources_to_images(&self, particles: &mut Particles<D>, spacing: f64) -> HookResult {
+        let (slot_of_id, leaving) = (&self.slot_of_id, &self.leaving);
         let clearance = 0.5 * spacing;
         let shift = self.threshold.normal * self.width;
         for i in 0..particles.len() {
@@ -582,12 +574,10 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             }
         }
         for p in spawned {
-            let id = particles.push(p);
+            particles.push(p);
             self.totals.created += 1;
             self.totals.mass_created += p.mass;
-            if self.freezes() {
-                self.frozen.insert(id, (p.velocity, p.pressure));
-            }
+            self.freeze(particles, particles.len() - 1);
         }
         for &i in doomed.iter().rev() {
             self.totals.deleted += 1;

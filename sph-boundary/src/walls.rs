@@ -124,12 +124,15 @@ impl<const D: usize> Wall<D> {
 
     /// Integrated particles inside the solid: (id, position) of each.
     pub fn particles_inside(&self, particles: &Particles<D>) -> Vec<(u64, Vector<D>)> {
+        self.inside(particles).collect()
+    }
+
+    fn inside<'a>(&'a self, particles: &'a Particles<D>) -> impl Iterator<Item = (u64, Vector<D>)> + 'a {
         (0..particles.len())
             .filter(|&i| {
                 particles.kind[i].is_integrated() && self.solid.distance(&particles.position[i]) < 0.0
             })
             .map(|i| (particles.id[i], particles.position[i]))
-            .collect()
     }
 
     /// Eq. 27–28 of Adami et al. (2012) for every particle of the wall, with
@@ -282,9 +285,9 @@ impl<const D: usize> Boundary<D> for Wall<D> {
     }
 
     fn after_shifting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
-        match self.particles_inside(particles).first() {
+        match self.inside(particles).next() {
             None => Ok(()),
-            Some(&(id, x)) => Err(BoundaryError {
+            Some((id, x)) => Err(BoundaryError {
                 boundary: self.name.clone(),
                 id: Some(id),
                 message: format!(

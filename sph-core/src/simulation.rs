@@ -91,6 +91,16 @@ pub enum StepError {
     },
 }
 
+impl StepError {
+    /// Wraps a boundary's error in the step after `completed` steps.
+    fn in_boundary(completed: u64) -> impl FnOnce(BoundaryError) -> StepError {
+        move |error| StepError::Boundary {
+            step: completed + 1,
+            error,
+        }
+    }
+}
+
 impl fmt::Display for StepError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -390,12 +400,22 @@ impl<const D: usize> Simulation<D> {
 
     /// The `after_drift` hooks, which must keep the particle count.
     fn call_after_drift(&mut self) -> Result<(), StepError> {
+        self.call_hooks_keeping_count("after_drift", |b, p, ctx| b.after_drift(p, ctx))
+    }
+
+    /// Hooks at a point of the step where slot-indexed arrays are live: they
+    /// must not add or remove particles (that is what `after_shifting` is for).
+    fn call_hooks_keeping_count(
+        &mut self,
+        point: &str,
+        f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>) -> HookResult,
+    ) -> Result<(), StepError> {
         let count = self.particles.len();
-        self.call_hooks(|b, p, ctx| b.after_drift(p, ctx))?;
+        self.call_hooks(f)?;
         assert_eq!(
             self.particles.len(),
             count,
-            "a boundary added or removed particles in after_drift; do it in after_shifting"
+            "a boundary added or removed particles in {point}; do it in after_shifting"
         );
         Ok(())
     }
@@ -432,10 +452,7 @@ impl<const D: usize> Simulation<D> {
         let result = boundaries
             .iter_mut()
             .try_for_each(|b| f(b.as_mut(), particles, &ctx))
-            .map_err(|error| StepError::Boundary {
-                step: ctx.step + 1,
-                error,
-            });
+            .map_err(StepError::in_boundary(ctx.step));
         self.timers.record(Phase::Boundaries, start);
         result
     }
@@ -444,13 +461,7 @@ impl<const D: usize> Simulation<D> {
     /// `sort` re-sorts the particles by cell first.
     pub fn evaluate(&mut self, sort: bool, terms: Terms) -> Result<(), StepError> {
         self.apply_equation_of_state();
-        let count = self.particles.len();
-        self.call_hooks(|b, p, ctx| b.before_neighbours(p, ctx))?;
-        assert_eq!(
-            self.particles.len(),
-            count,
-            "a boundary added or removed particles in before_neighbours; do it in after_shifting"
-        );
+        self.call_hooks_keeping_count("before_neighbours", |b, p, ctx| b.before_neighbours(p, ctx))?;
         match self.parameters.kernel {
             KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort)?,
             KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort)?,
@@ -472,10 +483,7 @@ impl<const D: usize> Simulation<D> {
         let result = boundaries
             .iter_mut()
             .try_for_each(|b| b.before_rates(particles, neighbours, &ctx))
-            .map_err(|error| StepError::Boundary {
-                step: ctx.step + 1,
-                error,
-            });
+            .map_err(StepError::in_boundary(ctx.step));
         self.timers.record(Phase::Boundaries, start);
         result?;
         let terms = Terms {
@@ -521,10 +529,7 @@ impl<const D: usize> Simulation<D> {
         let result = boundaries
             .iter_mut()
             .try_for_each(|b| b.after_rates(particles, rates, &ctx))
-            .map_err(|error| StepError::Boundary {
-                step: ctx.step + 1,
-                error,
-            });
+            .map_err(StepError::in_boundary(ctx.step));
         self.timers.record(Phase::Boundaries, start);
         result?;
         if terms.momentum {

@@ -6,9 +6,55 @@ pub mod open_channel;
 pub mod open_channel_flow;
 pub mod tank;
 
-use sph_boundary::{wall_particles, Wall, WallCondition};
+use sph_boundary::{wall_particles, BufferLog, BufferRole, OpenBoundary, Threshold, Wall, WallCondition};
 use sph_core::prelude::*;
-use sph_geometry::{wall_layers, Aabb, FluidParticle, Implicit, Point};
+use sph_geometry::{fluid_particles, wall_layers, Aabb, FluidParticle, Implicit, Lattice, Point};
+
+/// Fluid particles of volume Δx² on the lattice through the origin inside
+/// `region` and clear of `solids`.
+pub fn lattice_fluid(
+    region: &dyn Implicit<2>,
+    solids: Option<&dyn Implicit<2>>,
+    dx: f64,
+) -> Vec<FluidParticle<2>> {
+    let lattice = Lattice {
+        origin: Point::<2>::zeros(),
+        spacing: dx,
+    };
+    fluid_particles(region, solids, &lattice)
+        .into_iter()
+        .map(|position| FluidParticle {
+            position,
+            volume: dx * dx,
+        })
+        .collect()
+}
+
+/// An inflow (group 10) at x = 0 and an outflow (group 11) at x = `length`,
+/// both of width `width`, with everything evolved.
+pub fn channel_buffers(length: f64, width: f64) -> (OpenBoundary<2>, OpenBoundary<2>) {
+    let upstream = Threshold::new(Point::<2>::zeros(), Vector::<2>::new(-1.0, 0.0));
+    let downstream = Threshold::new(Point::<2>::new(length, 0.0), Vector::<2>::new(1.0, 0.0));
+    (
+        OpenBoundary::new("inflow", BufferRole::Inflow, 10, upstream, width),
+        OpenBoundary::new("outflow", BufferRole::Outflow, 11, downstream, width),
+    )
+}
+
+/// Claims the buffers' particles from the fluid, records their bookkeeping
+/// and adds them to `sim`; returns the (inflow, outflow) series.
+pub fn attach_buffers(
+    sim: &mut Simulation<2>,
+    mut inflow: OpenBoundary<2>,
+    mut outflow: OpenBoundary<2>,
+) -> (BufferLog, BufferLog) {
+    inflow.claim(sim.particles_mut());
+    outflow.claim(sim.particles_mut());
+    let logs = (inflow.record(), outflow.record());
+    sim.add_boundary(Box::new(inflow));
+    sim.add_boundary(Box::new(outflow));
+    logs
+}
 
 /// One wall of a scene: its solid, condition and (optional) velocity.
 pub struct WallSpec {

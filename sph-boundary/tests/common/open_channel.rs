@@ -1,10 +1,10 @@
 //! A plane channel between no-slip plates with an inflow buffer upstream
 //! and an outflow buffer downstream, not periodic: the open-boundary scenes.
 
-use super::{simulation, WallSpec};
-use sph_boundary::{BufferLog, BufferRole, OpenBoundary, Prescription, WallCondition};
+use super::{attach_buffers, channel_buffers, lattice_fluid, simulation, WallSpec};
+use sph_boundary::{BufferLog, Prescription, WallCondition};
 use sph_core::prelude::*;
-use sph_geometry::{fluid_particles, Aabb, AxisBox, FluidParticle, Lattice, Point};
+use sph_geometry::{Aabb, AxisBox, Point};
 
 /// Channel height H (m).
 pub const HEIGHT: f64 = 1.0;
@@ -56,17 +56,7 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
     parameters.shifting.enabled = settings.shifting;
     let r = parameters.support_radius();
     let region = AxisBox::new(Point::<2>::new(-r, 0.0), Point::<2>::new(LENGTH + r, HEIGHT));
-    let lattice = Lattice {
-        origin: Point::<2>::zeros(),
-        spacing: dx,
-    };
-    let fluid: Vec<FluidParticle<2>> = fluid_particles(&region, None, &lattice)
-        .into_iter()
-        .map(|position| FluidParticle {
-            position,
-            volume: dx * dx,
-        })
-        .collect();
+    let fluid = lattice_fluid(&region, None, dx);
     let walls = vec![
         WallSpec {
             solid: plate(-1.0, 0.0, r),
@@ -96,8 +86,7 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
     for w in built {
         sim.add_boundary(Box::new(w));
     }
-    let upstream = sph_boundary::Threshold::new(Point::<2>::zeros(), Vector::<2>::new(-1.0, 0.0));
-    let mut inflow = OpenBoundary::new("inflow", BufferRole::Inflow, 10, upstream, r);
+    let (mut inflow, mut outflow) = channel_buffers(LENGTH, r);
     if let Some(profile) = settings.inflow_velocity {
         inflow = inflow.velocity(Prescription::Prescribed(Box::new(move |x, t| {
             Vector::<2>::new(profile(x.y, t), 0.0)
@@ -106,15 +95,9 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
     if let Some(p) = settings.inflow_pressure {
         inflow = inflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
     }
-    let downstream = sph_boundary::Threshold::new(Point::<2>::new(LENGTH, 0.0), Vector::<2>::new(1.0, 0.0));
-    let mut outflow = OpenBoundary::new("outflow", BufferRole::Outflow, 11, downstream, r);
     if let Some(p) = settings.outflow_pressure {
         outflow = outflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
     }
-    inflow.claim(sim.particles_mut());
-    outflow.claim(sim.particles_mut());
-    let logs = (inflow.record(), outflow.record());
-    sim.add_boundary(Box::new(inflow));
-    sim.add_boundary(Box::new(outflow));
+    let logs = attach_buffers(&mut sim, inflow, outflow);
     (sim, logs.0, logs.1)
 }

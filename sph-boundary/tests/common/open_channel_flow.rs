@@ -2,10 +2,10 @@
 //! bed of slope s0, a free surface on top, an inflow buffer upstream and an
 //! outflow buffer downstream, L = 2H between the thresholds.
 
-use super::{simulation, WallSpec};
-use sph_boundary::{BufferLog, BufferRole, OpenBoundary, Prescription, Threshold, WallCondition};
+use super::{attach_buffers, channel_buffers, lattice_fluid, simulation, WallSpec};
+use sph_boundary::{BufferLog, Prescription, WallCondition};
 use sph_core::prelude::*;
-use sph_geometry::{fluid_particles, Aabb, AxisBox, FluidParticle, Lattice, Point};
+use sph_geometry::{Aabb, AxisBox, Point};
 
 /// Depth H (m).
 pub const DEPTH: f64 = 1.0;
@@ -74,17 +74,7 @@ pub fn open_channel_flow(settings: &Settings) -> (Simulation<2>, BufferLog, Buff
     parameters.free_surface = Some(FreeSurfaceParameters::default());
     let r = parameters.support_radius();
     let region = AxisBox::new(Point::<2>::new(-r, 0.0), Point::<2>::new(LENGTH + r, DEPTH));
-    let lattice = Lattice {
-        origin: Point::<2>::zeros(),
-        spacing: dx,
-    };
-    let fluid: Vec<FluidParticle<2>> = fluid_particles(&region, None, &lattice)
-        .into_iter()
-        .map(|position| FluidParticle {
-            position,
-            volume: dx * dx,
-        })
-        .collect();
+    let fluid = lattice_fluid(&region, None, dx);
     let bed = WallSpec {
         solid: Box::new(AxisBox::new(
             Point::<2>::new(-r - 1.0, -1.0),
@@ -114,10 +104,7 @@ pub fn open_channel_flow(settings: &Settings) -> (Simulation<2>, BufferLog, Buff
     for w in built {
         sim.add_boundary(Box::new(w));
     }
-    let upstream = Threshold::new(Point::<2>::zeros(), Vector::<2>::new(-1.0, 0.0));
-    let downstream = Threshold::new(Point::<2>::new(LENGTH, 0.0), Vector::<2>::new(1.0, 0.0));
-    let mut inflow = OpenBoundary::new("inflow", BufferRole::Inflow, 10, upstream, r);
-    let mut outflow = OpenBoundary::new("outflow", BufferRole::Outflow, 11, downstream, r);
+    let (mut inflow, mut outflow) = channel_buffers(LENGTH, r);
     match settings.inflow {
         Inflow::Proposed => {
             inflow = inflow
@@ -135,11 +122,7 @@ pub fn open_channel_flow(settings: &Settings) -> (Simulation<2>, BufferLog, Buff
                 .pressure(Prescription::Frozen);
         }
     }
-    inflow.claim(sim.particles_mut());
-    outflow.claim(sim.particles_mut());
-    let logs = (inflow.record(), outflow.record());
-    sim.add_boundary(Box::new(inflow));
-    sim.add_boundary(Box::new(outflow));
+    let logs = attach_buffers(&mut sim, inflow, outflow);
     (sim, logs.0, logs.1)
 }
 

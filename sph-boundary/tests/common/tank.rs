@@ -1,12 +1,10 @@
 //! A tank of water at rest under gravity: walls on three sides (one
 //! U-shaped polygon), a free surface on top, optionally a submerged disc.
 
-use super::{simulation, WallSpec};
+use super::{lattice_fluid, simulation, WallSpec};
 use sph_boundary::{ForceHistory, WallCondition};
 use sph_core::prelude::*;
-use sph_geometry::{
-    conforming_fluid_particles, fluid_particles, Aabb, AxisBox, Ball, FluidParticle, Lattice, Point, Polygon,
-};
+use sph_geometry::{conforming_fluid_particles, Aabb, AxisBox, Ball, FluidParticle, Lattice, Point, Polygon};
 
 /// Water depth H (m).
 pub const DEPTH: f64 = 1.0;
@@ -78,13 +76,7 @@ pub fn settled_tank(settings: &Settings) -> (Simulation<2>, Option<ForceHistory<
         velocity: Vector::zeros(),
     }];
     let fluid: Vec<FluidParticle<2>> = match body {
-        None => fluid_particles(&region, Some(&container()), &lattice)
-            .into_iter()
-            .map(|position| FluidParticle {
-                position,
-                volume: dx * dx,
-            })
-            .collect(),
+        None => lattice_fluid(&region, Some(&container()), dx),
         Some(r) => {
             let disc = Ball::new(centre, r);
             let solids = sph_geometry::Union(vec![Box::new(container()), Box::new(disc)]);
