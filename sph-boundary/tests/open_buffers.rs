@@ -1,7 +1,7 @@
 //! The transitions of an open boundary (paper §3), one step at a time: a
 //! buffer particle that crosses the threshold produces exactly one new
 //! buffer particle R beyond it with its state; one past the far end is
-//! deleted exactly once; a fluid particle that enters a buffer joins it;
+//! deleted exactly once, when an image takes its place; a fluid particle that enters a buffer joins it;
 //! prescribed quantities hold against the rates; every buffer particle has
 //! one image R beyond it. Hooks are called directly.
 
@@ -106,7 +106,7 @@ fn a_particle_r_past_the_outflow_threshold_is_deleted_exactly_once() {
     let mut particles = Particles::new();
     particles.push(particle(0.9, 0.3, ParticleKind::Fluid, 0));
     let leaving = particles.push(particle(1.0 + R + 1e-9, 0.3, ParticleKind::Outflow, 2));
-    particles.push(particle(1.0 + R - 1e-9, 0.3, ParticleKind::Outflow, 2));
+    particles.push(particle(1.0 + R - 0.6 * DX, 0.3, ParticleKind::Outflow, 2));
     let entering = particles.push(particle(1.0 + 1e-9, 0.3, ParticleKind::Fluid, 0));
     let mut outlet = outflow();
     outlet.after_shifting(&mut particles, &ctx).unwrap();
@@ -122,6 +122,40 @@ fn a_particle_r_past_the_outflow_threshold_is_deleted_exactly_once() {
     let totals = outlet.totals();
     assert_eq!((totals.deleted, totals.from_fluid, totals.created), (1, 1, 0));
     assert_eq!(totals.mass_deleted, 10.0);
+}
+
+#[test]
+fn a_particle_past_the_far_end_stays_until_an_image_takes_its_place() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let waiting = particles.push(particle(1.0 + R + 0.4 * DX, 0.3, ParticleKind::Outflow, 2));
+    let gone = particles.push(particle(1.0 + R + 1.01 * DX, 0.6, ParticleKind::Outflow, 2));
+    let mut outlet = outflow();
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert!(particles.id.contains(&waiting), "no image has reached it yet");
+    assert!(!particles.id.contains(&gone), "more than Δx past the far end");
+    // A particle entering at the threshold puts its image 0.2 Δx from it.
+    particles.push(particle(1.0 + 0.6 * DX, 0.3, ParticleKind::Fluid, 0));
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert!(!particles.id.contains(&waiting), "replaced by the image");
+    assert_eq!(real(&particles).len(), 1);
+    assert_eq!(outlet.totals().deleted, 2);
+}
+
+#[test]
+fn an_image_arriving_just_before_the_far_end_replaces_the_particle_there() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let replaced = particles.push(particle(1.0 + R - 0.3 * DX, 0.3, ParticleKind::Outflow, 2));
+    let kept = particles.push(particle(1.0 + R - 0.3 * DX, 0.4, ParticleKind::Outflow, 2));
+    particles.push(particle(1.0 + 0.1 * DX, 0.3, ParticleKind::Fluid, 0));
+    let mut outlet = outflow();
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert!(!particles.id.contains(&replaced), "an image 0.4 Δx away");
+    assert!(particles.id.contains(&kept), "no image within Δx/2");
+    assert_eq!(outlet.totals().deleted, 1);
 }
 
 #[test]

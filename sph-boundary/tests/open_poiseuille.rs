@@ -15,7 +15,7 @@
 //! channel): this channel then drained slowly, 2.3 % of its particles and a
 //! profile error of 2.8 % after 10 flow-through times (`open_poiseuille`
 //! example, mode `zero-gradient`), while it holds both within 0.4 % here.
-//! Measured: profile 0.310 %, count −0.33 %.
+//! Measured: profile 0.315 %, count −0.33 %.
 
 mod common;
 

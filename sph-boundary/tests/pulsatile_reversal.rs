@@ -8,14 +8,15 @@
 //! L2 distance at each of 16 times, relative to the L2 norm of the velocity
 //! amplitude |U(y)|: relative to the profile itself it would blow up where
 //! the flow reverses), no particle is lost, and every buffer particle lies
-//! in its own buffer.
+//! in its own buffer (which a particle leaving through the far end may
+//! overstay by up to Δx, until an image takes its place).
 //!
 //! Womersley: u(y, t) = Re[F0/(iω) (1 − cosh(k(y − H/2))/cosh(kH/2)) e^{iωt}],
 //! k = √(iω/ν); here ν = 0.1, ω = 2.5 (Womersley number (H/2)√(ω/ν) = 2.5),
 //! F0 = 3 (peak centre velocity about 1.35), 20 particles across a channel
 //! 3H long. Started from the solution at t = 0; the first period is left to
-//! the start-up. Measured: worst 0.41 % over periods 2–4 (0.98 % over 12
-//! periods), fluid count −0.17 %.
+//! the start-up. Measured: worst 0.18 % over periods 2–4, fluid count
+//! +0.00 %.
 
 mod common;
 
@@ -100,8 +101,8 @@ fn pulsatile_flow_reversing_through_open_boundaries_follows_womersley() {
                     let x = p.position[i].x;
                     match p.kind[i] {
                         ParticleKind::Fluid => !(0.0..=LENGTH).contains(&x),
-                        ParticleKind::Inflow => !(-r..0.0).contains(&x),
-                        ParticleKind::Outflow => !(x > LENGTH && x <= LENGTH + r),
+                        ParticleKind::Inflow => !(-r - dx..0.0).contains(&x),
+                        ParticleKind::Outflow => !(x > LENGTH && x <= LENGTH + r + dx),
                         _ => false,
                     }
                 })
