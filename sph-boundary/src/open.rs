@@ -453,9 +453,12 @@ impl<const D: usize> OpenBoundary<D> {
     }
 
     /// The particles among `far` (those within Δx/2 of the far end or past
-    /// it, in slot order) that leave the buffer now: each one that the image
-    /// of a buffer particle has reached within Δx/2 (each image replaces at
-    /// most one), and each one more than Δx past the far end.
+    /// it, in slot order) that leave the buffer now: each one moving out
+    /// through the far end that the image of a buffer particle has reached
+    /// within Δx/2 (each image replaces at most one), and each one more than
+    /// Δx past the far end. (A particle moving in, such as one just spawned
+    /// at an inflow, stays: replacing it too took 2 % of the particles of a
+    /// channel with an evolved inflow within two flow-through times.)
     ///
     /// Decision: a particle leaves through the far end when an image takes
     /// its place, not when it crosses s = R. The images continue the buffer
@@ -486,11 +489,12 @@ impl<const D: usize> OpenBoundary<D> {
         let mut doomed = Vec::new();
         for &i in far {
             let x = particles.position[i];
+            let leaving = particles.velocity[i].dot(&self.threshold.normal) > 0.0;
             let arrived = self
                 .arrivals
                 .iter_mut()
                 .find(|a| a.is_some_and(|a| (a - x).norm() < 0.5 * spacing));
-            if let Some(a) = arrived {
+            if let Some(a) = arrived.filter(|_| leaving) {
                 *a = None;
                 doomed.push(i);
             } else if self.threshold.signed_distance(&x) > self.width + spacing {

@@ -159,12 +159,30 @@ fn an_image_arriving_just_before_the_far_end_replaces_the_particle_there() {
 }
 
 #[test]
+fn a_particle_moving_in_at_the_far_end_is_not_replaced() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let incoming = particles.push(Particle {
+        velocity: Vector::<2>::new(-0.7, 0.0),
+        ..particle(1.0 + R - 0.3 * DX, 0.3, ParticleKind::Outflow, 2)
+    });
+    particles.push(particle(1.0 + 0.1 * DX, 0.3, ParticleKind::Fluid, 0));
+    let mut outlet = outflow();
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert!(particles.id.contains(&incoming), "it flows back into the buffer");
+    assert_eq!(outlet.totals().deleted, 0);
+}
+
+#[test]
 fn backflow_turns_fluid_into_inflow_and_deletes_what_leaves_upstream() {
     let (prm, periodic) = (parameters(), Periodicity::none());
     let ctx = context(&prm, &periodic, 0.0);
     let mut particles = Particles::new();
     let back = particles.push(particle(-0.01, 0.3, ParticleKind::Fluid, 0));
     particles.push(particle(-R - 0.01, 0.3, ParticleKind::Inflow, 1));
+    // The flow runs upstream, out through the inflow's far end.
+    particles.velocity.fill(Vector::<2>::new(-0.7, 0.1));
     let mut inlet = inflow();
     inlet.after_shifting(&mut particles, &ctx).unwrap();
     assert_eq!(real(&particles).len(), 1);
