@@ -5,5 +5,8 @@
 //! never leaves a truncated output behind.
 
 pub mod atomic;
+mod base64;
+pub mod vtk;
 
 pub use atomic::write_atomic;
+pub use vtk::{write_vtp, SnapshotSeries};
