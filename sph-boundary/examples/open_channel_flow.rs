@@ -6,16 +6,10 @@
 //!
 //! Re (10), ACROSS: particles across the depth (32), END: t√(g/H) (100).
 //!
-//! Not yet within the paper's accuracy. At Re = 10, 32 across: MSEP
-//! 0.023 % at t√(g/H) = 5, 0.04–0.06 % up to 20, then 0.4–1.0 % up to 100,
-//! fluid count within 0.4 %. The rows near the bed run 10–15 % slow and
-//! those near the surface 5 % fast from x = H/2 on. A periodic channel of
-//! the same length holds the MSEP under 0.06 % to 100 but its free surface
-//! sinks (0.7 % of H by 40, 2.2 % by 100, with δ = 0.1 and shifting; none
-//! with δ = 0), while here the inflow holds the level at H. At Re = 100:
-//! 0.003–0.03 % up to 20, then waves grow and a particle enters the bed at
-//! t√(g/H) = 49. `federico`: 0.069 % at 10, then a frozen inflow particle
-//! enters the bed.
+//! At Re = 10, 32 across (the `open_channel_flow` test): MSEP at most
+//! 0.27 % and 0.05 % on average up to t√(g/H) = 100, fluid count within
+//! 0.4 %. `federico`: 0.42 % at worst until a frozen outflow particle
+//! enters the bed at t√(g/H) = 32.
 
 #[path = "../tests/common/mod.rs"]
 mod common;

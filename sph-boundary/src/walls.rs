@@ -29,6 +29,21 @@
 //! through u_wall is exact for Couette and Poiseuille profiles and imposes
 //! u = u_wall on the surface itself.
 //!
+//! Decision: a wall particle keeps the volume V_w of its lattice cell, and
+//! its mass follows its density, m_w = ρ_w V_w. Every sum over neighbours
+//! weighs a wall particle by m_w/ρ_w; with a fixed mass ρ0 V_w (Adami et
+//! al. give wall particles no mass of their own), a wall under the
+//! hydrostatic pressure of a depth H counts ρgH/(ρ0 c0²) (1 % at c0 =
+//! 10√(gH)) less than the lattice it stands for. Next to it, shifting sees a
+//! lower particle concentration and keeps moving the fluid towards the
+//! wall: the free surface of a periodic open channel 32 particles deep sank
+//! by 0.7 % of H by t√(g/H) = 40 and by 2.2 % by 100, while the particle
+//! volumes m/ρ still added up to the depth. With the volume kept it sinks
+//! by 0.18 % of H by 40, the pressure force on a submerged disc moves from
+//! 0.72 % to 0.25 % below its buoyancy, and the open channel between an
+//! inflow and an outflow holds the paper's MSEP (sph-boundary's
+//! `open_channel_flow` test).
+//!
 //! A wall particle with no fluid neighbour keeps the reference state.
 
 use sph_core::prelude::*;
@@ -176,8 +191,11 @@ impl<const D: usize> Wall<D> {
                 }),
         );
         for &(w, pressure, continuity, viscous) in &self.scratch {
+            // m_w = ρ_w V_w with V_w fixed (module doc).
+            let volume = particles.mass[w] / particles.density[w];
             particles.pressure[w] = pressure;
             particles.density[w] = ctx.eos.density(pressure);
+            particles.mass[w] = particles.density[w] * volume;
             particles.velocity[w] = continuity;
             particles.viscous_velocity[w] = viscous;
         }
@@ -399,7 +417,8 @@ impl<const D: usize> FluidFit<D> {
 /// from 3.4e-7 to 1.3e-9 gH.
 pub const MIN_CURVATURE_CONDITION: f64 = 0.01;
 
-/// Wall particles of `group` at the reference density from generated positions.
+/// Wall particles of `group` at the reference density from generated
+/// positions; each keeps its volume (module doc).
 pub fn wall_particles<const D: usize>(
     generated: &[WallParticle<D>],
     group: u32,

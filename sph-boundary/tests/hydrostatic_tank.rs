@@ -2,10 +2,10 @@
 //! above the water, a free surface on top) settles to the hydrostatic state:
 //! after t √(g/H) = 20 the row-averaged pressure is within 1 % of ρgH of
 //! ρ g (H − y) at every depth, and the kinetic energy per unit mass is below
-//! 1e-5 gH.
+//! 1e-5 gH, and every wall particle keeps the volume of its lattice cell.
 //!
-//! The tank is 50 particles deep, c0 = 20 √(gH). Measured: +0.833 % of ρgH,
-//! kinetic energy 1.3e-9 gH. The pressure of the surface row is the worst:
+//! The tank is 50 particles deep, c0 = 20 √(gH). Measured: +0.842 % of ρgH,
+//! kinetic energy 1.9e-9 gH. The pressure of the surface row is the worst:
 //! its truncated kernel leaves it about 0.4 ρ g Δx above ρ g (H − y) (+1.06 %
 //! of ρgH at 40 deep, +0.83 % at 50: it falls with Δx).
 //!
@@ -21,8 +21,9 @@
 mod common;
 
 use common::row_means;
-use common::tank::{settled_tank, Settings, DEPTH, G, RHO};
+use common::tank::{settle, tank, Settings, DEPTH, G, RHO};
 use sph_core::prelude::*;
+use std::collections::BTreeMap;
 
 #[test]
 fn a_tank_at_rest_settles_to_the_hydrostatic_pressure() {
@@ -34,7 +35,15 @@ fn a_tank_at_rest_settles_to_the_hydrostatic_pressure() {
         disc: None,
         wall_above_surface: 0.2 * DEPTH,
     };
-    let (sim, _) = settled_tank(&settings);
+    let (mut sim, _) = tank(&settings);
+    let volume = |p: &Particles<2>| -> BTreeMap<u64, f64> {
+        (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Wall)
+            .map(|i| (p.id[i], p.mass[i] / p.density[i]))
+            .collect()
+    };
+    let initial_volumes = volume(sim.particles());
+    settle(&mut sim, settings.end);
     let p = sim.particles();
     let dx = DEPTH / settings.across as f64;
     let rows = row_means(p, dx, settings.across, |i| p.pressure[i]);
@@ -66,4 +75,13 @@ fn a_tank_at_rest_settles_to_the_hydrostatic_pressure() {
         kinetic_per_mass < 1e-5,
         "kinetic energy per unit mass {kinetic_per_mass:.2e} gH"
     );
+    // Under the hydrostatic pressure the wall particles keep the volume of
+    // their lattice cell (the walls' module doc).
+    for (id, v) in volume(p) {
+        let v0 = initial_volumes[&id];
+        assert!(
+            (v / v0 - 1.0).abs() < 1e-9,
+            "wall particle {id} has volume {v:e}, not its cell's {v0:e}"
+        );
+    }
 }

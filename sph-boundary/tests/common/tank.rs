@@ -49,11 +49,26 @@ fn container() -> Polygon {
     ])
 }
 
-/// The tank, optionally with a disc of radius `body` at mid-depth, run to
-/// t √(g/H) = `end`; returns the simulation and the body's force history.
-/// The tank run to `settings.end`; with a disc, the disc's force history.
+/// The tank run to t √(g/H) = `settings.end`; with a disc, the disc's
+/// force history.
 pub fn settled_tank(settings: &Settings) -> (Simulation<2>, Option<ForceHistory<2>>) {
-    let (end, body) = (settings.end, settings.disc);
+    let (mut sim, history) = tank(settings);
+    settle(&mut sim, settings.end);
+    (sim, history)
+}
+
+/// Runs the tank to t √(g/H) = `end`.
+pub fn settle(sim: &mut Simulation<2>, end: f64) {
+    let t_end = end * (DEPTH / G).sqrt();
+    while sim.time() < t_end {
+        sim.step().expect("the tank stays stable");
+    }
+}
+
+/// The tank at rest at t = 0, optionally with a disc of radius
+/// `settings.disc` at mid-depth; with a disc, its force history.
+pub fn tank(settings: &Settings) -> (Simulation<2>, Option<ForceHistory<2>>) {
+    let body = settings.disc;
     let dx = DEPTH / settings.across as f64;
     let u_ref = (G * DEPTH).sqrt();
     let mut parameters = Parameters::<2>::new(dx, 10.0 * u_ref, u_ref, 1.0);
@@ -105,10 +120,6 @@ pub fn settled_tank(settings: &Settings) -> (Simulation<2>, Option<ForceHistory<
     let history = body.map(|_| built[1].record_forces());
     for w in built {
         sim.add_boundary(Box::new(w));
-    }
-    let t_end = end * (DEPTH / G).sqrt();
-    while sim.time() < t_end {
-        sim.step().expect("the tank stays stable");
     }
     (sim, history)
 }
