@@ -100,6 +100,45 @@ fn a_particle_crossing_the_inflow_threshold_spawns_exactly_one_copy_r_upstream()
 }
 
 #[test]
+fn oblique_buffers_spawn_along_their_normal_and_keep_to_their_own_particles() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    // An inflow whose normal points down and to the left, and a second one
+    // pointing up, in one scene.
+    let n = Vector::<2>::new(-1.0, -1.0).normalize();
+    let oblique = Threshold::new(Vector::<2>::new(0.5, 0.5), n);
+    let mut first = OpenBoundary::new("oblique", BufferRole::Inflow, 1, oblique, R);
+    let upward = Threshold::new(Vector::<2>::new(0.0, 2.0), Vector::<2>::new(0.0, 1.0));
+    let mut second = OpenBoundary::new("upward", BufferRole::Inflow, 3, upward, R);
+    let mut particles = Particles::new();
+    let start = Vector::<2>::new(0.5, 0.5) - n * 0.01;
+    let crossing = particles.push(particle(start.x, start.y, ParticleKind::Inflow, 1));
+    let other = particles.push(particle(0.0, 2.0 - 0.01, ParticleKind::Inflow, 3));
+    first.after_shifting(&mut particles, &ctx).unwrap();
+    let slot = |p: &Particles<2>, id: u64| p.id.iter().position(|&k| k == id).unwrap();
+    assert_eq!(particles.kind[slot(&particles, crossing)], ParticleKind::Fluid);
+    assert_eq!(
+        particles.kind[slot(&particles, other)],
+        ParticleKind::Inflow,
+        "the other buffer's particle is not the oblique buffer's business"
+    );
+    let spawned: Vec<usize> = real(&particles)
+        .into_iter()
+        .filter(|&i| particles.id[i] != crossing && particles.id[i] != other)
+        .collect();
+    assert_eq!(spawned.len(), 1);
+    let new = particles.get(spawned[0]);
+    assert!(
+        (new.position - (start + n * R)).norm() < 1e-15,
+        "R along the normal"
+    );
+    assert_eq!(new.group, 1);
+    second.after_shifting(&mut particles, &ctx).unwrap();
+    assert_eq!(particles.kind[slot(&particles, other)], ParticleKind::Fluid);
+    assert_eq!((first.totals().created, second.totals().created), (1, 1));
+}
+
+#[test]
 fn a_particle_r_past_the_outflow_threshold_is_deleted_exactly_once() {
     let (prm, periodic) = (parameters(), Periodicity::none());
     let ctx = context(&prm, &periodic, 0.0);
