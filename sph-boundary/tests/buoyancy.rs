@@ -6,7 +6,7 @@
 //! walls end at the water surface: wall particles above the water take
 //! negative extrapolated pressures that stir the surface). The force is
 //! averaged over the second half of the run, after the start-up waves.
-//! Measured: −0.65 % (−1.24 % with walls 0.2H above the water, c0 = 20√(gH)).
+//! Measured: −0.25 % (−0.65 % before the walls kept their particle volumes).
 
 mod common;
 
