@@ -6,7 +6,7 @@
 //! walls end at the water surface: wall particles above the water take
 //! negative extrapolated pressures that stir the surface). The force is
 //! averaged over the second half of the run, after the start-up waves.
-//! Measured: −0.25 % (−0.65 % before the walls kept their particle volumes).
+//! Measured: −0.25 % (−0.72 % before the walls kept their particle volumes).
 
 mod common;
 
