@@ -6,7 +6,9 @@
 
 pub mod atomic;
 mod base64;
+pub mod scene;
 pub mod vtk;
 
 pub use atomic::write_atomic;
+pub use scene::{Scene, SceneError};
 pub use vtk::{write_vtp, SnapshotSeries};

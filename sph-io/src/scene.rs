@@ -1,0 +1,590 @@
+//! Scenes in one JSON file: the numerics ([`Parameters`]), the domain, the
+//! fluid regions with their initial state, the walls, the open boundaries
+//! with their modes, the run length and the outputs. A scene turns on only
+//! what it names: free-surface detection only with `parameters.free_surface`,
+//! a wall pass only with `walls`, a body force only with
+//! `parameters.body_force`.
+//!
+//! Every field is checked before anything runs ([`Scene::validate`],
+//! [`Scene::build`]); an error names the field as spelled in the file, the
+//! value given and what is allowed. Unknown and missing fields are refused
+//! by the parser, with their line and column.
+
+use serde::{Deserialize, Serialize};
+use sph_boundary::{wall_particles, BufferRole, OpenBoundary, Prescription, Threshold, Wall, WallCondition};
+use sph_core::prelude::*;
+use sph_geometry::{
+    fluid_particles, wall_layers, Aabb, AxisBox, Ball, Difference, HalfSpace, Implicit, Intersection,
+    Lattice, Point, Polygon, Solid, Union,
+};
+use std::fmt;
+use std::path::Path;
+
+/// A scene: everything a run needs (module doc).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Name of the run (output files carry it).
+    pub name: String,
+    /// Numerics and fluid properties.
+    pub parameters: Parameters<2>,
+    /// The region particles live in (walls are generated inside it).
+    pub domain: Domain,
+    /// Fluid regions with their initial state.
+    pub fluid: Vec<FluidRegion>,
+    /// Solid walls.
+    #[serde(default)]
+    pub walls: Vec<WallSpec>,
+    /// Inflow and outflow buffers.
+    #[serde(default)]
+    pub open_boundaries: Vec<OpenBoundarySpec>,
+    /// How long to run.
+    pub run: RunSpec,
+    /// What to write.
+    #[serde(default)]
+    pub output: OutputSpec,
+}
+
+/// The box particles live in, and its periodic axes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Domain {
+    /// Lower corner (m).
+    pub lower: [f64; 2],
+    /// Upper corner (m).
+    pub upper: [f64; 2],
+    /// Whether x and y wrap around.
+    #[serde(default)]
+    pub periodic: [bool; 2],
+}
+
+/// An implicit solid or region, with constructive solid geometry.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Shape {
+    /// An axis-aligned box.
+    Box {
+        /// Lower corner.
+        lower: [f64; 2],
+        /// Upper corner.
+        upper: [f64; 2],
+    },
+    /// A disc.
+    Ball {
+        /// Centre.
+        centre: [f64; 2],
+        /// Radius.
+        radius: f64,
+    },
+    /// The side of a line opposite to its normal.
+    HalfSpace {
+        /// A point of the line.
+        point: [f64; 2],
+        /// Outward normal.
+        normal: [f64; 2],
+    },
+    /// A simple polygon, vertices in order.
+    Polygon {
+        /// Its vertices.
+        vertices: Vec<[f64; 2]>,
+    },
+    /// Inside any of the shapes.
+    Union(Vec<Shape>),
+    /// Inside all of the shapes.
+    Intersection(Vec<Shape>),
+    /// Inside `keep` and outside `cut`.
+    Difference {
+        /// The shape cut from.
+        keep: std::boxed::Box<Shape>,
+        /// The shape removed.
+        cut: std::boxed::Box<Shape>,
+    },
+}
+
+fn point(p: [f64; 2]) -> Point<2> {
+    Point::<2>::new(p[0], p[1])
+}
+
+impl Shape {
+    /// The implicit solid this describes.
+    pub fn solid(&self) -> Solid<2> {
+        match self {
+            Shape::Box { lower, upper } => std::boxed::Box::new(AxisBox::new(point(*lower), point(*upper))),
+            Shape::Ball { centre, radius } => std::boxed::Box::new(Ball::new(point(*centre), *radius)),
+            Shape::HalfSpace { point: p, normal } => {
+                std::boxed::Box::new(HalfSpace::new(point(*p), point(*normal)))
+            }
+            Shape::Polygon { vertices } => {
+                std::boxed::Box::new(Polygon::new(vertices.iter().map(|v| point(*v)).collect()))
+            }
+            Shape::Union(shapes) => std::boxed::Box::new(Union(shapes.iter().map(Shape::solid).collect())),
+            Shape::Intersection(shapes) => {
+                std::boxed::Box::new(Intersection(shapes.iter().map(Shape::solid).collect()))
+            }
+            Shape::Difference { keep, cut } => std::boxed::Box::new(Difference {
+                keep: keep.solid(),
+                cut: cut.solid(),
+            }),
+        }
+    }
+}
+
+/// A scalar field of position and time (pressure).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum ScalarField {
+    /// The same value everywhere.
+    Uniform(f64),
+    /// The hydrostatic pressure under a free surface at height `surface`:
+    /// p = ρ0 |F_y| (surface − y), F the body force.
+    Hydrostatic {
+        /// Height of the free surface (m).
+        surface: f64,
+    },
+}
+
+impl Default for ScalarField {
+    fn default() -> Self {
+        ScalarField::Uniform(0.0)
+    }
+}
+
+impl ScalarField {
+    fn function(&self, parameters: &Parameters<2>) -> impl Fn(&Point<2>, f64) -> f64 + Send + 'static {
+        let (field, weight) = (
+            self.clone(),
+            parameters.reference_density * parameters.body_force.y.abs(),
+        );
+        move |x, _| match field {
+            ScalarField::Uniform(p) => p,
+            ScalarField::Hydrostatic { surface } => weight * (surface - x.y),
+        }
+    }
+}
+
+/// A vector field of position and time (velocity).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum VectorField {
+    /// The same vector everywhere.
+    Uniform([f64; 2]),
+    /// A parabola across the segment `from`–`to`: 4 s (1 − s) `peak`, s the
+    /// position along the segment (zero beyond its ends). From a no-slip bed
+    /// to twice the depth it is the open channel's half parabola (Eq. 9).
+    Parabolic {
+        /// Where the profile is zero.
+        from: [f64; 2],
+        /// Where it is zero again.
+        to: [f64; 2],
+        /// The velocity midway.
+        peak: [f64; 2],
+    },
+    /// `field` times min(t/duration, 1): a linear ramp from rest.
+    Ramped {
+        /// Ramp time (s).
+        duration: f64,
+        /// The field reached at the end of the ramp.
+        field: std::boxed::Box<VectorField>,
+    },
+}
+
+impl Default for VectorField {
+    fn default() -> Self {
+        VectorField::Uniform([0.0, 0.0])
+    }
+}
+
+impl VectorField {
+    /// The value at `x` and `t`.
+    pub fn at(&self, x: &Point<2>, t: f64) -> Vector<2> {
+        match self {
+            VectorField::Uniform(u) => point(*u),
+            VectorField::Parabolic { from, to, peak } => {
+                let (a, b) = (point(*from), point(*to));
+                let s = (x - a).dot(&(b - a)) / (b - a).norm_squared();
+                if (0.0..=1.0).contains(&s) {
+                    point(*peak) * (4.0 * s * (1.0 - s))
+                } else {
+                    Vector::zeros()
+                }
+            }
+            VectorField::Ramped { duration, field } => field.at(x, t) * (t / duration).min(1.0),
+        }
+    }
+}
+
+/// One region of fluid on the lattice of spacing Δx through the origin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FluidRegion {
+    /// Where the fluid is (minus every wall's solid).
+    pub shape: Shape,
+    /// Initial velocity (default at rest).
+    #[serde(default)]
+    pub velocity: VectorField,
+    /// Initial pressure (default 0); the density follows from the equation of state.
+    #[serde(default)]
+    pub pressure: ScalarField,
+}
+
+/// The condition a wall imposes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Condition {
+    /// u = u_wall on the wall.
+    NoSlip,
+    /// No shear, no normal flow.
+    FreeSlip,
+}
+
+/// A wall: its solid, condition and velocity.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct WallSpec {
+    /// The solid; its particles fill it to the kernel support inside the domain.
+    pub solid: Shape,
+    /// No-slip or free-slip.
+    pub condition: Condition,
+    /// Velocity of the wall (m/s; default at rest).
+    #[serde(default)]
+    pub velocity: [f64; 2],
+}
+
+/// How a buffer sets one quantity (sph_boundary's [`Prescription`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Mode<F> {
+    /// Computed by SPH like the fluid.
+    #[default]
+    Evolved,
+    /// The field on every buffer particle for the whole run.
+    Prescribed(F),
+    /// The field at the start only, evolved after.
+    AtStart(F),
+    /// Each particle keeps its value from when it entered (Federico et al. 2012).
+    Frozen,
+}
+
+/// An inflow or outflow buffer.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OpenBoundarySpec {
+    /// Name in messages and outputs.
+    pub name: String,
+    /// `inflow` or `outflow`.
+    pub role: Role,
+    /// A point of the threshold.
+    pub point: [f64; 2],
+    /// Normal from the fluid into the buffer.
+    pub normal: [f64; 2],
+    /// Half the buffer's extent along the threshold (default: unbounded).
+    #[serde(default)]
+    pub half_width: Option<f64>,
+    /// Buffer width (m); default the kernel support R = κh, the least allowed.
+    #[serde(default)]
+    pub width: Option<f64>,
+    /// How the buffer sets the velocity.
+    #[serde(default)]
+    pub velocity: Mode<VectorField>,
+    /// How the buffer sets the pressure.
+    #[serde(default)]
+    pub pressure: Mode<ScalarField>,
+}
+
+/// Whether a buffer feeds or drains the fluid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Role {
+    /// Upstream of the fluid.
+    Inflow,
+    /// Downstream of the fluid.
+    Outflow,
+}
+
+/// How long to run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSpec {
+    /// Simulated end time (s).
+    pub end_time: f64,
+}
+
+/// What to write, and how often.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSpec {
+    /// Simulated time between particle snapshots (s); none if absent.
+    pub snapshot_interval: Option<f64>,
+}
+
+/// A scene that cannot run: the field (as spelled in the file), the value
+/// given and what is allowed.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneError {
+    /// The field, e.g. `open_boundaries[1].width`.
+    pub field: String,
+    /// The value given.
+    pub value: String,
+    /// What is allowed, and why.
+    pub allowed: String,
+}
+
+impl fmt::Display for SceneError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "`{}` = {}: {}", self.field, self.value, self.allowed)
+    }
+}
+
+impl std::error::Error for SceneError {}
+
+/// Whether `v` is finite and > 0.
+fn positive(v: f64) -> bool {
+    v > 0.0 && v.is_finite()
+}
+
+fn refuse(field: impl Into<String>, value: impl fmt::Debug, allowed: impl Into<String>) -> SceneError {
+    SceneError {
+        field: field.into(),
+        value: format!("{value:?}"),
+        allowed: allowed.into(),
+    }
+}
+
+/// A built scene: the simulation with its boundaries attached, ready to step.
+pub struct BuiltScene {
+    /// The simulation.
+    pub simulation: Simulation<2>,
+}
+
+impl Scene {
+    /// Parses a scene from JSON text; `source` names it in messages.
+    pub fn from_json(text: &str, source: &str) -> Result<Self, SceneError> {
+        serde_json::from_str(text).map_err(|e| SceneError {
+            field: source.to_string(),
+            value: "(the file)".to_string(),
+            allowed: format!("not a valid scene: {e}"),
+        })
+    }
+
+    /// Reads and parses a scene file.
+    pub fn read(path: &Path) -> Result<Self, SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SceneError {
+            field: path.display().to_string(),
+            value: "(the file)".to_string(),
+            allowed: format!("cannot be read: {e}"),
+        })?;
+        Self::from_json(&text, &path.display().to_string())
+    }
+
+    /// Checks every field that can be checked without generating particles.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        self.parameters.validate().map_err(|e| SceneError {
+            field: format!("parameters.{}", e.field),
+            value: e.value,
+            allowed: e.allowed,
+        })?;
+        let d = &self.domain;
+        if !(0..2).all(|k| d.lower[k] < d.upper[k]) {
+            return Err(refuse(
+                "domain",
+                (d.lower, d.upper),
+                "lower must be below upper on both axes",
+            ));
+        }
+        if self.fluid.is_empty() {
+            return Err(refuse("fluid", "[]", "a scene needs at least one fluid region"));
+        }
+        if !positive(self.run.end_time) {
+            return Err(refuse(
+                "run.end_time",
+                self.run.end_time,
+                "must be positive and finite",
+            ));
+        }
+        if let Some(dt) = self.output.snapshot_interval {
+            if !positive(dt) {
+                return Err(refuse("output.snapshot_interval", dt, "must be positive"));
+            }
+        }
+        let support = self.parameters.support_radius();
+        for (k, b) in self.open_boundaries.iter().enumerate() {
+            let at = |f: &str| format!("open_boundaries[{k}].{f}");
+            if !positive(b.normal[0].hypot(b.normal[1])) {
+                return Err(refuse(at("normal"), b.normal, "must be a non-zero vector"));
+            }
+            if let Some(width) = b.width {
+                if width < support * (1.0 - 1e-12) {
+                    return Err(refuse(
+                        at("width"),
+                        width,
+                        format!(
+                            "narrower than the kernel support R = κh = {support:e} m; a buffer must be at least R wide"
+                        ),
+                    ));
+                }
+            }
+            if let Some(h) = b.half_width {
+                if !positive(h) {
+                    return Err(refuse(at("half_width"), h, "must be positive"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Validates the scene and builds its simulation: fluid on the lattice
+    /// through the origin, walls to the kernel support inside the domain,
+    /// the buffers claiming the fluid inside them. Refuses a scene whose
+    /// regions hold no fluid and one whose buffers overlap.
+    pub fn build(&self) -> Result<BuiltScene, SceneError> {
+        self.validate()?;
+        let prm = &self.parameters;
+        let dx = prm.particle_spacing;
+        let eos = EquationOfState {
+            sound_speed: prm.sound_speed,
+            reference_density: prm.reference_density,
+            background_pressure: prm.background_pressure,
+        };
+        let solids: Vec<Solid<2>> = self.walls.iter().map(|w| w.solid.solid()).collect();
+        let all_solids = Union(self.walls.iter().map(|w| w.solid.solid()).collect());
+        let lattice = Lattice {
+            origin: Point::<2>::zeros(),
+            spacing: dx,
+        };
+        let window = Aabb::new(point(self.domain.lower), point(self.domain.upper));
+        let mut particles = Particles::new();
+        for (k, region) in self.fluid.iter().enumerate() {
+            let shape = Intersection(vec![
+                region.shape.solid(),
+                std::boxed::Box::new(AxisBox::new(window.lower, window.upper)) as Solid<2>,
+            ]);
+            let cut = (!solids.is_empty()).then_some(&all_solids as &dyn Implicit<2>);
+            let positions = fluid_particles(&shape, cut, &lattice);
+            if positions.is_empty() {
+                return Err(refuse(
+                    format!("fluid[{k}].shape"),
+                    &region.shape,
+                    format!("holds no fluid particle on the lattice of Δx = {dx:e} m inside the domain and outside the walls"),
+                ));
+            }
+            let pressure = region.pressure.function(prm);
+            for x in positions {
+                let p = pressure(&x, 0.0);
+                let rho = eos.density(p);
+                particles.push(Particle {
+                    position: x,
+                    velocity: region.velocity.at(&x, 0.0),
+                    density: rho,
+                    pressure: p,
+                    mass: rho * dx * dx,
+                    kind: ParticleKind::Fluid,
+                    group: 0,
+                });
+            }
+        }
+        let mut walls = Vec::new();
+        for (k, spec) in self.walls.iter().enumerate() {
+            let group = k as u32 + 1;
+            let generated = wall_layers(solids[k].as_ref(), &window, dx, prm.support_radius());
+            let velocity = point(spec.velocity);
+            for p in wall_particles(&generated, group, prm.reference_density) {
+                particles.push(Particle { velocity, ..p });
+            }
+            let condition = match spec.condition {
+                Condition::NoSlip => WallCondition::NoSlip,
+                Condition::FreeSlip => WallCondition::FreeSlip,
+            };
+            walls
+                .push(Wall::new(&format!("wall {k}"), group, spec.solid.solid(), condition).moving(velocity));
+        }
+        let mut buffers = self.open_boundaries();
+        self.check_overlap(&particles, &buffers)?;
+        for b in &mut buffers {
+            b.claim(&mut particles);
+        }
+        let mut periodicity = Periodicity::none();
+        periodicity.periodic = self.domain.periodic;
+        periodicity.lower = point(self.domain.lower);
+        periodicity.upper = point(self.domain.upper);
+        let mut simulation =
+            Simulation::new(particles, prm.clone(), periodicity).map_err(|e| SceneError {
+                field: "parameters".to_string(),
+                value: "(the scene)".to_string(),
+                allowed: e.to_string(),
+            })?;
+        for w in walls {
+            simulation.add_boundary(std::boxed::Box::new(w));
+        }
+        for b in buffers {
+            simulation.add_boundary(std::boxed::Box::new(b));
+        }
+        Ok(BuiltScene { simulation })
+    }
+
+    fn open_boundaries(&self) -> Vec<OpenBoundary<2>> {
+        let prm = &self.parameters;
+        self.open_boundaries
+            .iter()
+            .enumerate()
+            .map(|(k, b)| {
+                let mut threshold = Threshold::new(point(b.point), point(b.normal));
+                if let Some(h) = b.half_width {
+                    threshold = threshold.within(h);
+                }
+                let role = match b.role {
+                    Role::Inflow => BufferRole::Inflow,
+                    Role::Outflow => BufferRole::Outflow,
+                };
+                let width = b.width.unwrap_or_else(|| prm.support_radius());
+                let group = 1000 + k as u32;
+                OpenBoundary::new(&b.name, role, group, threshold, width)
+                    .velocity(vector_mode(&b.velocity))
+                    .pressure(scalar_mode(&b.pressure, prm))
+            })
+            .collect()
+    }
+
+    /// Refuses buffers that share a particle of the initial fill.
+    fn check_overlap(&self, particles: &Particles<2>, buffers: &[OpenBoundary<2>]) -> Result<(), SceneError> {
+        for i in 0..particles.len() {
+            let x = particles.position[i];
+            let mut holders = (0..buffers.len()).filter(|&k| buffers[k].contains(&x));
+            if let (Some(a), Some(b)) = (holders.next(), holders.next()) {
+                return Err(refuse(
+                    format!("open_boundaries[{b}]"),
+                    &self.open_boundaries[b].name,
+                    format!(
+                        "overlaps open_boundaries[{a}] (`{}`) at {:?}: buffers must not share particles",
+                        self.open_boundaries[a].name,
+                        x.as_slice()
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn vector_mode(mode: &Mode<VectorField>) -> Prescription<2, Vector<2>> {
+    match mode {
+        Mode::Evolved => Prescription::Evolved,
+        Mode::Frozen => Prescription::Frozen,
+        Mode::Prescribed(f) => {
+            let f = f.clone();
+            Prescription::Prescribed(std::boxed::Box::new(move |x, t| f.at(x, t)))
+        }
+        Mode::AtStart(f) => {
+            let f = f.clone();
+            Prescription::AtStart(std::boxed::Box::new(move |x, t| f.at(x, t)))
+        }
+    }
+}
+
+fn scalar_mode(mode: &Mode<ScalarField>, prm: &Parameters<2>) -> Prescription<2, f64> {
+    match mode {
+        Mode::Evolved => Prescription::Evolved,
+        Mode::Frozen => Prescription::Frozen,
+        Mode::Prescribed(f) => Prescription::Prescribed(std::boxed::Box::new(f.function(prm))),
+        Mode::AtStart(f) => Prescription::AtStart(std::boxed::Box::new(f.function(prm))),
+    }
+}

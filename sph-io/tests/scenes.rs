@@ -1,0 +1,124 @@
+//! Scene files: the repository's scenes parse and build into the runs they
+//! describe, and every bad input of the issue gets an error that names the
+//! field, the value and what is allowed, before anything runs.
+
+use serde_json::{json, Value};
+use sph_core::prelude::*;
+use sph_io::{Scene, SceneError};
+use std::path::Path;
+
+fn repository_scene(name: &str) -> Value {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes").join(name);
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn build(scene: &Value) -> Result<Simulation<2>, SceneError> {
+    Scene::from_json(&scene.to_string(), "test scene")?
+        .build()
+        .map(|b| b.simulation)
+}
+
+fn refused(scene: &Value) -> SceneError {
+    match build(scene) {
+        Ok(_) => panic!("the scene was accepted"),
+        Err(e) => e,
+    }
+}
+
+#[test]
+fn the_open_channel_scene_builds_the_paper_case_and_runs() {
+    let scene = repository_scene("open_channel_re10.json");
+    let mut sim = build(&scene).expect("the scene builds");
+    let p = sim.particles();
+    assert_eq!(
+        p.count(ParticleKind::Fluid),
+        2048,
+        "32 × 64 between the thresholds"
+    );
+    assert_eq!(p.count(ParticleKind::Inflow), 128);
+    assert_eq!(p.count(ParticleKind::Outflow), 128);
+    assert!(p.count(ParticleKind::Wall) > 0);
+    for _ in 0..20 {
+        sim.step().expect("the channel runs");
+    }
+    assert_eq!(sim.particles().count(ParticleKind::Fluid), 2048);
+}
+
+#[test]
+fn an_unknown_field_is_named_with_its_place() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["parameters"]["particle_spacin"] = json!(0.01);
+    let e = refused(&scene);
+    assert!(e.allowed.contains("unknown field `particle_spacin`"), "{e}");
+    assert!(e.allowed.contains("line"), "{e}");
+}
+
+#[test]
+fn a_missing_field_is_named() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene.as_object_mut().unwrap().remove("run");
+    let e = refused(&scene);
+    assert!(e.allowed.contains("missing field `run`"), "{e}");
+}
+
+#[test]
+fn a_non_positive_particle_spacing_is_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["parameters"]["particle_spacing"] = json!(-0.01);
+    let e = refused(&scene);
+    assert_eq!(e.field, "parameters.particle_spacing");
+    assert!(e.value.contains("-0.01"), "{e}");
+    assert!(e.allowed.contains("> 0"), "{e}");
+}
+
+#[test]
+fn a_smoothing_ratio_outside_the_kernel_range_is_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["parameters"]["smoothing_ratio"] = json!(4.0);
+    let e = refused(&scene);
+    assert_eq!(e.field, "parameters.smoothing_ratio");
+    assert!(e.allowed.contains("must lie in"), "{e}");
+}
+
+#[test]
+fn a_sound_speed_too_small_for_mach_0_1_is_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["parameters"]["sound_speed"] = json!(1.0);
+    let e = refused(&scene);
+    assert_eq!(e.field, "parameters.sound_speed");
+    assert!(e.allowed.contains("Ma ≤ 0.1"), "{e}");
+}
+
+#[test]
+fn a_buffer_narrower_than_the_kernel_support_is_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["open_boundaries"][1]["width"] = json!(0.1);
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1].width");
+    assert!(e.value.contains("0.1"), "{e}");
+    assert!(e.allowed.contains("kernel support R = κh = 1.25e-1"), "{e}");
+}
+
+#[test]
+fn a_geometry_with_no_fluid_is_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    // The fluid box lies inside the bed's solid.
+    scene["fluid"][0]["shape"] = json!({ "box": { "lower": [0.0, -0.5], "upper": [1.0, -0.1] } });
+    let e = refused(&scene);
+    assert_eq!(e.field, "fluid[0].shape");
+    assert!(e.allowed.contains("holds no fluid particle"), "{e}");
+}
+
+#[test]
+fn overlapping_inflow_and_outflow_zones_are_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    // An outflow facing the inflow's buffer from inside it.
+    scene["open_boundaries"][1]["point"] = json!([-0.2, 0.0]);
+    scene["open_boundaries"][1]["normal"] = json!([1.0, 0.0]);
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1]");
+    assert!(
+        e.allowed.contains("overlaps open_boundaries[0] (`inflow`)"),
+        "{e}"
+    );
+}
