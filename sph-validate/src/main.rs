@@ -63,6 +63,15 @@ enum Command {
         #[arg(long, value_enum, default_value = "leapfrog")]
         integrator: Integrator,
     },
+    /// Run one scene file to its end time: snapshots for ParaView, particle
+    /// counts and a run summary in OUT/NAME/.
+    Run {
+        /// The scene (JSON; see the README and scenes/).
+        scene: PathBuf,
+        /// Output folder.
+        #[arg(long, default_value = "output")]
+        out: PathBuf,
+    },
     /// The largest stable Courant number of each integrator (bisection on
     /// the Taylor–Green vortex).
     Cfl {
@@ -98,6 +107,7 @@ fn main() -> ExitCode {
             bench::print_table(integrator, &rows);
             ExitCode::SUCCESS
         }
+        Command::Run { scene, out } => run_one(&scene, &out),
         Command::Cfl { side, iterations } => {
             for (integrator, low, high) in [
                 (IntegratorChoice::Leapfrog, 0.5, 3.0),
@@ -149,6 +159,35 @@ fn run_all(filter: Option<&str>, level: Level, list: bool, out: &std::path::Path
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
+    }
+}
+
+fn run_one(scene: &std::path::Path, out: &std::path::Path) -> ExitCode {
+    match sph_validate::run::run_scene(scene, out) {
+        Err(e) => {
+            eprintln!("{e}");
+            ExitCode::FAILURE
+        }
+        Ok(s) => {
+            println!(
+                "{}: {}; {} steps to t = {:.4} s, {} → {} particles, {:.1} s, {:.3e} particle-steps/s, {} snapshots in {}",
+                s.name,
+                s.status,
+                s.steps,
+                s.time,
+                s.particles.0,
+                s.particles.1,
+                s.wall_time_s,
+                s.particle_steps_per_second,
+                s.snapshots,
+                out.join(&s.name).display()
+            );
+            if s.completed() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            }
+        }
     }
 }
 

@@ -1,0 +1,81 @@
+//! `sph-validate run`: a scene file runs to its end time and leaves its
+//! snapshots, collection, counts and summary; a scene made to blow up stops
+//! with the step, the particle and the quantity, and says so in its summary.
+
+use serde_json::{json, Value};
+use sph_validate::run::run_scene;
+use std::path::{Path, PathBuf};
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sph-run-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// The repository's open channel, shortened to `end` seconds, written into `dir`.
+fn channel_scene(dir: &Path, end: f64, change: impl Fn(&mut Value)) -> PathBuf {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/open_channel_re10.json");
+    let mut scene: Value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    scene["run"]["end_time"] = json!(end);
+    scene["output"]["snapshot_interval"] = json!(0.02);
+    change(&mut scene);
+    let file = dir.join("scene.json");
+    std::fs::write(&file, scene.to_string()).unwrap();
+    file
+}
+
+#[test]
+fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
+    let dir = scratch("ok");
+    let scene = channel_scene(&dir, 0.04, |_| {});
+    let summary = run_scene(&scene, &dir).expect("the scene starts");
+    assert!(summary.completed(), "{}", summary.status);
+    assert!(summary.time >= 0.04);
+    let folder = dir.join("open-channel-re10");
+    let written: Value =
+        serde_json::from_str(&std::fs::read_to_string(folder.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(written["status"], "completed");
+    assert_eq!(written["steps"], summary.steps);
+    assert!(written["particle_steps_per_second"].as_f64().unwrap() > 0.0);
+    assert_eq!(written["parameters"]["particle_spacing"], 0.03125);
+    let pvd = std::fs::read_to_string(folder.join("particles.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), summary.snapshots);
+    assert_eq!(summary.snapshots, 3, "at t = 0, 0.02 and 0.04");
+    for k in 0..summary.snapshots {
+        assert!(folder.join(format!("particles_{k:06}.vtp")).exists());
+    }
+    let counts = std::fs::read_to_string(folder.join("counts.csv")).unwrap();
+    assert_eq!(counts.lines().count(), 1 + summary.snapshots);
+    assert!(counts.starts_with("time,fluid,inflow,outflow,wall"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_scene_made_to_blow_up_stops_with_the_step_the_particle_and_the_quantity() {
+    let dir = scratch("blow-up");
+    // The whole channel thrown at its bed at 20 m/s.
+    let scene = channel_scene(&dir, 0.04, |s| {
+        s["fluid"][0]["velocity"] = json!({ "uniform": [0.0, -20.0] });
+    });
+    let summary = run_scene(&scene, &dir).expect("the scene starts");
+    assert!(!summary.completed());
+    assert!(summary.status.starts_with("stopped: step "), "{}", summary.status);
+    assert!(summary.status.contains("particle "), "{}", summary.status);
+    assert!(summary.status.contains("entered the solid"), "{}", summary.status);
+    let written = std::fs::read_to_string(dir.join("open-channel-re10/summary.json")).unwrap();
+    assert!(written.contains("entered the solid"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bad_scene_does_not_start() {
+    let dir = scratch("bad");
+    let scene = channel_scene(&dir, 0.04, |s| {
+        s["parameters"]["particle_spacing"] = json!(0.0);
+    });
+    let e = run_scene(&scene, &dir).unwrap_err();
+    assert!(e.contains("parameters.particle_spacing"), "{e}");
+    assert!(!dir.join("open-channel-re10").exists(), "nothing was written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
