@@ -45,6 +45,7 @@
 //! linear fields only, they left the u''h error and made it worse near the
 //! walls.)
 
+use serde::{Deserialize, Serialize};
 use sph_core::prelude::*;
 use sph_core::rates::Rates;
 use sph_geometry::Point;
@@ -143,7 +144,7 @@ impl BufferRole {
 }
 
 /// Running totals of one open boundary: counts and masses since the start.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 pub struct BufferTotals {
     /// Particles created at the buffer's far end.
     pub created: u64,
@@ -557,9 +558,43 @@ impl<const D: usize> OpenBoundary<D> {
     }
 }
 
+/// What an open boundary carries from one step to the next (its
+/// checkpoint): the frozen values, which image stands for which particle,
+/// the totals, and whether the `AtStart` values were applied.
+#[derive(Serialize, Deserialize)]
+struct OpenState<const D: usize> {
+    frozen: BTreeMap<u64, (Vector<D>, f64)>,
+    images: BTreeMap<u64, u64>,
+    totals: BufferTotals,
+    started: bool,
+}
+
 impl<const D: usize> Boundary<D> for OpenBoundary<D> {
     fn name(&self) -> &str {
         &self.name
+    }
+
+    fn save_state(&self) -> serde_json::Value {
+        let state = OpenState {
+            frozen: self.frozen.clone(),
+            images: self.images.clone(),
+            totals: self.totals,
+            started: self.started,
+        };
+        serde_json::to_value(state).expect("an open boundary's state serializes")
+    }
+
+    fn restore_state(&mut self, state: &serde_json::Value) -> HookResult {
+        let state: OpenState<D> = serde_json::from_value(state.clone()).map_err(|e| BoundaryError {
+            boundary: self.name.clone(),
+            id: None,
+            message: format!("cannot restore from the checkpoint: {e}"),
+        })?;
+        self.frozen = state.frozen;
+        self.images = state.images;
+        self.totals = state.totals;
+        self.started = state.started;
+        Ok(())
     }
 
     fn before_neighbours(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {

@@ -78,6 +78,19 @@ pub trait Boundary<const D: usize>: Send {
     /// A short name for logs and error messages.
     fn name(&self) -> &str;
 
+    /// The boundary's state between two steps, for a checkpoint
+    /// ([`crate::checkpoint`]); default none. What a boundary keeps from one
+    /// step to the next beyond the particles belongs here, or a restarted run
+    /// would not continue exactly.
+    fn save_state(&self) -> serde_json::Value {
+        serde_json::Value::Null
+    }
+
+    /// Takes back what [`Boundary::save_state`] gave.
+    fn restore_state(&mut self, _state: &serde_json::Value) -> HookResult {
+        Ok(())
+    }
+
     /// Called at every rate evaluation after the equation of state, before
     /// the neighbour search: a boundary places the particles it owns but the
     /// integrator does not move (an open boundary's images). Must not add or

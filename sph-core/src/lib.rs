@@ -36,6 +36,7 @@
 //! assert!(sim.particles().velocity.iter().all(|u| u.norm() < 1e-12));
 //! ```
 
+pub mod checkpoint;
 pub mod continuity_delta;
 pub mod eos;
 pub mod free_surface;

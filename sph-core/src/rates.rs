@@ -17,7 +17,7 @@ use crate::shifting_delta_plus::ShiftSums;
 use rayon::prelude::*;
 
 /// The time derivatives of one particle.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Rates<const D: usize> {
     /// dρ_i/dt.
     pub density_rate: f64,

@@ -18,6 +18,7 @@ use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
 use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
 
+use crate::checkpoint::{Checkpoint, RestoreError, CHECKPOINT_FORMAT};
 use crate::renormalisation::{renormalise, Renormalised};
 use crate::shifting_delta_plus::{shift_displacement, taylor_correction, ShiftSums};
 use crate::timers::{Phase, PhaseTimers};
@@ -229,6 +230,59 @@ impl<const D: usize> Simulation<D> {
             rk4: Rk4Stages::default(),
             timers: PhaseTimers::default(),
         })
+    }
+
+    /// The run's state between two steps ([`crate::checkpoint`]).
+    pub fn checkpoint(&self) -> Checkpoint<D> {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            time: self.time,
+            step: self.step,
+            dt: self.dt,
+            max_acceleration: self.max_acceleration,
+            particles: self.particles.clone(),
+            rates: self.rates.clone(),
+            rates_current: self.rates_current,
+            boundaries: self
+                .boundaries
+                .iter()
+                .map(|b| (b.name().to_string(), b.save_state()))
+                .collect(),
+        }
+    }
+
+    /// Continues from `checkpoint`, written by a run of the same scene (the
+    /// same parameters and boundaries, added in the same order): the next
+    /// steps are bit for bit those the checkpointed run would have taken.
+    pub fn restore(&mut self, checkpoint: Checkpoint<D>) -> Result<(), RestoreError> {
+        if checkpoint.format != CHECKPOINT_FORMAT {
+            return Err(RestoreError::Format {
+                found: checkpoint.format,
+            });
+        }
+        let run: Vec<String> = self.boundaries.iter().map(|b| b.name().to_string()).collect();
+        let saved: Vec<String> = checkpoint.boundaries.iter().map(|(n, _)| n.clone()).collect();
+        if run != saved {
+            return Err(RestoreError::Boundaries { saved, run });
+        }
+        let n = checkpoint.particles.len();
+        if checkpoint.rates_current && checkpoint.rates.len() != n {
+            return Err(RestoreError::Rates {
+                rates: checkpoint.rates.len(),
+                particles: n,
+            });
+        }
+        for (b, (_, state)) in self.boundaries.iter_mut().zip(&checkpoint.boundaries) {
+            b.restore_state(state).map_err(RestoreError::Boundary)?;
+        }
+        self.time = checkpoint.time;
+        self.step = checkpoint.step;
+        self.dt = checkpoint.dt;
+        self.max_acceleration = checkpoint.max_acceleration;
+        self.particles = checkpoint.particles;
+        self.rates = checkpoint.rates;
+        self.rates_current = checkpoint.rates_current;
+        Ok(())
     }
 
     /// Adds a boundary; boundaries are called in the order they were added.

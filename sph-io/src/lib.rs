@@ -6,9 +6,11 @@
 
 pub mod atomic;
 mod base64;
+pub mod checkpoint;
 pub mod scene;
 pub mod vtk;
 
 pub use atomic::write_atomic;
+pub use checkpoint::{read_checkpoint, write_checkpoint};
 pub use scene::{Scene, SceneError};
 pub use vtk::{write_vtp, SnapshotSeries};
