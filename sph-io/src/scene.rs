@@ -315,6 +315,9 @@ pub struct RunSpec {
 pub struct OutputSpec {
     /// Simulated time between particle snapshots (s); none if absent.
     pub snapshot_interval: Option<f64>,
+    /// Simulated time between checkpoints (s); without it a checkpoint is
+    /// written only at the end.
+    pub checkpoint_interval: Option<f64>,
 }
 
 /// A scene that cannot run: the field (as spelled in the file), the value
@@ -401,9 +404,12 @@ impl Scene {
                 "must be positive and finite",
             ));
         }
-        if let Some(dt) = self.output.snapshot_interval {
-            if !positive(dt) {
-                return Err(refuse("output.snapshot_interval", dt, "must be positive"));
+        for (field, interval) in [
+            ("output.snapshot_interval", self.output.snapshot_interval),
+            ("output.checkpoint_interval", self.output.checkpoint_interval),
+        ] {
+            if let Some(dt) = interval.filter(|&dt| !positive(dt)) {
+                return Err(refuse(field, dt, "must be positive"));
             }
         }
         let support = self.parameters.support_radius();

@@ -246,6 +246,21 @@ impl SnapshotSeries {
         }
     }
 
+    /// The series as it stood with `entries` (time, file name) written, to
+    /// continue a resumed run.
+    pub fn resume(folder: &Path, stem: &str, entries: Vec<(f64, String)>) -> Self {
+        Self {
+            folder: folder.to_path_buf(),
+            stem: stem.to_string(),
+            entries,
+        }
+    }
+
+    /// (time, file name) of each snapshot written.
+    pub fn entries(&self) -> &[(f64, String)] {
+        &self.entries
+    }
+
     /// Writes the next snapshot and the updated collection; returns the
     /// snapshot's path.
     pub fn write<const D: usize>(&mut self, particles: &Particles<D>, time: f64) -> io::Result<PathBuf> {

@@ -71,6 +71,9 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "output")]
         out: PathBuf,
+        /// Continue from the run's last checkpoint in OUT/NAME/.
+        #[arg(long)]
+        resume: bool,
     },
     /// The largest stable Courant number of each integrator (bisection on
     /// the Taylor–Green vortex).
@@ -107,7 +110,7 @@ fn main() -> ExitCode {
             bench::print_table(integrator, &rows);
             ExitCode::SUCCESS
         }
-        Command::Run { scene, out } => run_one(&scene, &out),
+        Command::Run { scene, out, resume } => run_one(&scene, &out, resume),
         Command::Cfl { side, iterations } => {
             for (integrator, low, high) in [
                 (IntegratorChoice::Leapfrog, 0.5, 3.0),
@@ -162,8 +165,8 @@ fn run_all(filter: Option<&str>, level: Level, list: bool, out: &std::path::Path
     }
 }
 
-fn run_one(scene: &std::path::Path, out: &std::path::Path) -> ExitCode {
-    match sph_validate::run::run_scene(scene, out) {
+fn run_one(scene: &std::path::Path, out: &std::path::Path, resume: bool) -> ExitCode {
+    match sph_validate::run::run_scene(scene, out, resume) {
         Err(e) => {
             eprintln!("{e}");
             ExitCode::FAILURE

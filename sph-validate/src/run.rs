@@ -8,7 +8,8 @@
 //! (also the end of a run that stopped, to show what went wrong).
 
 use crate::progress::Progress;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use sph_core::checkpoint::Checkpoint;
 use sph_core::prelude::*;
 use sph_io::{write_atomic, Scene, SnapshotSeries};
 use std::path::{Path, PathBuf};
@@ -21,7 +22,7 @@ pub struct RunSummary {
     pub name: String,
     /// `completed`, or why the run stopped.
     pub status: String,
-    /// Steps taken.
+    /// Steps taken since the start of the run (a resumed run counts on).
     pub steps: u64,
     /// Simulated time reached (s).
     pub time: f64,
@@ -29,7 +30,7 @@ pub struct RunSummary {
     pub particles: (usize, usize),
     /// Wall-clock time of the stepping (s).
     pub wall_time_s: f64,
-    /// Particles × steps per second of wall time.
+    /// Particles × steps (of this invocation) per second of wall time.
     pub particle_steps_per_second: f64,
     /// Snapshots written.
     pub snapshots: usize,
@@ -93,6 +94,19 @@ struct Outputs {
 }
 
 impl Outputs {
+    /// The outputs of `folder`, with the snapshots and count rows already written.
+    fn new(folder: &Path, snapshots: Vec<(f64, String)>, counts: Vec<[f64; 5]>) -> Self {
+        Self {
+            written: snapshots.len(),
+            snapshots: SnapshotSeries::resume(folder, "particles", snapshots),
+            counts: CountSeries {
+                path: folder.join("counts.csv"),
+                rows: counts,
+            },
+            folder: folder.to_path_buf(),
+        }
+    }
+
     /// Writes a snapshot and a row of counts for the current state.
     fn write(&mut self, sim: &Simulation<2>) -> Result<(), String> {
         let p = sim.particles();
@@ -109,29 +123,64 @@ impl Outputs {
     }
 }
 
-/// Runs the scene in `scene_path` with its outputs under `out`; returns the
-/// summary (also written as `summary.json`), or why the scene could not start.
-pub fn run_scene(scene_path: &Path, out: &Path) -> Result<RunSummary, String> {
+/// A run's checkpoint file: the simulation's state and where its outputs
+/// stood, so that a resumed run goes on writing the same series.
+#[derive(Serialize, Deserialize)]
+struct RunCheckpoint {
+    simulation: Checkpoint<2>,
+    snapshots: Vec<(f64, String)>,
+    counts: Vec<[f64; 5]>,
+    next_snapshot: f64,
+}
+
+fn save(path: &Path, sim: &Simulation<2>, outputs: &Outputs, next_snapshot: f64) -> Result<(), String> {
+    let state = RunCheckpoint {
+        simulation: sim.checkpoint(),
+        snapshots: outputs.snapshots.entries().to_vec(),
+        counts: outputs.counts.rows.clone(),
+        next_snapshot,
+    };
+    let bytes = serde_json::to_vec(&state).map_err(|e| e.to_string())?;
+    write_atomic(path, &bytes).map_err(|e| io_error(path, e))
+}
+
+fn load(path: &Path) -> Result<RunCheckpoint, String> {
+    let bytes = std::fs::read(path)
+        .map_err(|e| format!("no checkpoint to resume from at {}: {e}", path.display()))?;
+    serde_json::from_slice(&bytes)
+        .map_err(|e| format!("{} is not a checkpoint of a run: {e}", path.display()))
+}
+
+/// Runs the scene in `scene_path` with its outputs under `out` (or, with
+/// `resume`, continues it from its last checkpoint there); returns the
+/// summary (also written as `summary.json`), or why the scene could not
+/// start.
+///
+/// A checkpoint (`checkpoint.json`) is written every
+/// `output.checkpoint_interval` and at the end of a completed run, so that a
+/// run can be stopped at any moment and resumed, or extended by raising its
+/// end time; a run that goes unstable keeps its last good checkpoint.
+pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSummary, String> {
     let scene = Scene::read(scene_path).map_err(|e| e.to_string())?;
     let mut sim = scene.build().map_err(|e| e.to_string())?.simulation;
     let folder = out.join(&scene.name);
-    let mut outputs = Outputs {
-        snapshots: SnapshotSeries::new(&folder, "particles"),
-        counts: CountSeries {
-            path: folder.join("counts.csv"),
-            rows: Vec::new(),
-        },
-        folder: folder.clone(),
-        written: 0,
-    };
+    let checkpoint_path = folder.join("checkpoint.json");
     let interval = scene.output.snapshot_interval;
-    if interval.is_some() {
+    let mut outputs = Outputs::new(&folder, Vec::new(), Vec::new());
+    let mut next_snapshot = interval.unwrap_or(f64::INFINITY);
+    if resume {
+        let saved = load(&checkpoint_path)?;
+        sim.restore(saved.simulation).map_err(|e| e.to_string())?;
+        outputs = Outputs::new(&folder, saved.snapshots, saved.counts);
+        next_snapshot = saved.next_snapshot;
+    } else if interval.is_some() {
         outputs.write(&sim)?;
     }
-    let start_count = particle_count(sim.particles());
+    let every = scene.output.checkpoint_interval.unwrap_or(f64::INFINITY);
+    let mut next_checkpoint = sim.time() + every;
+    let (start_count, start_step) = (particle_count(sim.particles()), sim.step_count());
     let mut progress = Progress::new(&scene.name);
     let started = Instant::now();
-    let mut next = interval.unwrap_or(f64::INFINITY);
     let mut status = "completed".to_string();
     while sim.time() < scene.run.end_time {
         if let Err(e) = sim.step() {
@@ -144,9 +193,13 @@ pub fn run_scene(scene_path: &Path, out: &Path) -> Result<RunSummary, String> {
             scene.run.end_time,
             sim.particles().len(),
         );
-        if sim.time() >= next {
-            next += interval.unwrap_or(f64::INFINITY);
+        if sim.time() >= next_snapshot {
+            next_snapshot += interval.unwrap_or(f64::INFINITY);
             outputs.write(&sim)?;
+        }
+        if sim.time() >= next_checkpoint {
+            next_checkpoint += every;
+            save(&checkpoint_path, &sim, &outputs, next_snapshot)?;
         }
     }
     progress.finish();
@@ -154,6 +207,9 @@ pub fn run_scene(scene_path: &Path, out: &Path) -> Result<RunSummary, String> {
     // The final state, if the last snapshot was taken before it.
     if interval.is_some() && outputs.last_time() < sim.time() {
         outputs.write(&sim)?;
+    }
+    if status == "completed" {
+        save(&checkpoint_path, &sim, &outputs, next_snapshot)?;
     }
     let steps = sim.step_count();
     let end_count = particle_count(sim.particles());
@@ -164,7 +220,7 @@ pub fn run_scene(scene_path: &Path, out: &Path) -> Result<RunSummary, String> {
         time: sim.time(),
         particles: (start_count, end_count),
         wall_time_s: wall,
-        particle_steps_per_second: end_count as f64 * steps as f64 / wall.max(1e-9),
+        particle_steps_per_second: end_count as f64 * (steps - start_step) as f64 / wall.max(1e-9),
         snapshots: outputs.written,
         parameters: scene.parameters.clone(),
     };

@@ -29,7 +29,7 @@ fn channel_scene(dir: &Path, end: f64, change: impl Fn(&mut Value)) -> PathBuf {
 fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
     let dir = scratch("ok");
     let scene = channel_scene(&dir, 0.04, |_| {});
-    let summary = run_scene(&scene, &dir).expect("the scene starts");
+    let summary = run_scene(&scene, &dir, false).expect("the scene starts");
     assert!(summary.completed(), "{}", summary.status);
     assert!(summary.time >= 0.04);
     let folder = dir.join("open-channel-re10");
@@ -58,7 +58,7 @@ fn a_scene_made_to_blow_up_stops_with_the_step_the_particle_and_the_quantity() {
     let scene = channel_scene(&dir, 0.04, |s| {
         s["fluid"][0]["velocity"] = json!({ "uniform": [0.0, -20.0] });
     });
-    let summary = run_scene(&scene, &dir).expect("the scene starts");
+    let summary = run_scene(&scene, &dir, false).expect("the scene starts");
     assert!(!summary.completed());
     assert!(summary.status.starts_with("stopped: step "), "{}", summary.status);
     assert!(summary.status.contains("particle "), "{}", summary.status);
@@ -74,8 +74,57 @@ fn a_bad_scene_does_not_start() {
     let scene = channel_scene(&dir, 0.04, |s| {
         s["parameters"]["particle_spacing"] = json!(0.0);
     });
-    let e = run_scene(&scene, &dir).unwrap_err();
+    let e = run_scene(&scene, &dir, false).unwrap_err();
     assert!(e.contains("parameters.particle_spacing"), "{e}");
     assert!(!dir.join("open-channel-re10").exists(), "nothing was written");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_run_stopped_and_resumed_from_its_checkpoint_ends_as_an_uninterrupted_one() {
+    let with_checkpoints = |s: &mut Value| s["output"]["checkpoint_interval"] = json!(0.02);
+    let straight = scratch("straight");
+    let scene = channel_scene(&straight, 0.06, with_checkpoints);
+    assert!(run_scene(&scene, &straight, false).unwrap().completed());
+
+    let resumed = scratch("resumed");
+    let first = channel_scene(&resumed, 0.03, with_checkpoints);
+    assert!(run_scene(&first, &resumed, false).unwrap().completed());
+    let rest = channel_scene(&resumed, 0.06, with_checkpoints);
+    let summary = run_scene(&rest, &resumed, true).unwrap();
+    assert!(summary.completed());
+
+    let last = |dir: &Path| {
+        let folder = dir.join("open-channel-re10");
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&folder)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "vtp"))
+            .collect();
+        files.sort();
+        std::fs::read(files.last().unwrap()).unwrap()
+    };
+    assert!(last(&straight) == last(&resumed), "the final snapshots differ");
+    let pvd = std::fs::read_to_string(resumed.join("open-channel-re10/particles.pvd")).unwrap();
+    assert_eq!(
+        pvd.matches("<DataSet").count(),
+        summary.snapshots,
+        "the series goes on"
+    );
+    assert_eq!(
+        summary.snapshots, 5,
+        "0, 0.02 and the end at 0.03, then 0.04 and 0.06"
+    );
+    std::fs::remove_dir_all(&straight).unwrap();
+    std::fs::remove_dir_all(&resumed).unwrap();
+}
+
+#[test]
+fn resuming_without_a_checkpoint_says_where_it_looked() {
+    let dir = scratch("no-checkpoint");
+    let scene = channel_scene(&dir, 0.04, |_| {});
+    let e = run_scene(&scene, &dir, true).unwrap_err();
+    assert!(e.contains("no checkpoint to resume from at"), "{e}");
+    assert!(e.contains("checkpoint.json"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
