@@ -136,6 +136,13 @@ pub struct Parameters<const D: usize> {
     /// amplified tenfold by L_i.
     #[serde(default = "default_min_determinant")]
     pub min_renormalisation_determinant: f64,
+    /// Largest |ρ − ρ0|/ρ0 of a fluid or buffer particle before the run is
+    /// stopped as unstable. Default 0.1: ten times the weakly compressible
+    /// limit of Ma = 0.1 (|Δρ|/ρ0 ~ Ma²), so a legitimate run (a hydrostatic
+    /// column at c0 = 10√(gH) reaches 1 %) never meets it and a diverging
+    /// one is stopped before it writes garbage.
+    #[serde(default = "default_max_density_variation")]
+    pub max_density_variation: f64,
 }
 
 fn default_smoothing_ratio() -> f64 {
@@ -145,6 +152,9 @@ fn default_density() -> f64 {
     1000.0
 }
 fn default_delta() -> f64 {
+    0.1
+}
+fn default_max_density_variation() -> f64 {
     0.1
 }
 fn default_min_determinant() -> f64 {
@@ -195,6 +205,7 @@ impl<const D: usize> Parameters<D> {
             integrator: IntegratorChoice::default(),
             cfl: None,
             min_renormalisation_determinant: default_min_determinant(),
+            max_density_variation: default_max_density_variation(),
         }
     }
 
@@ -312,6 +323,10 @@ impl<const D: usize> Parameters<D> {
         let m = self.min_renormalisation_determinant;
         if !(0.0..1.0).contains(&m) {
             return Err(err("min_renormalisation_determinant", m, "must lie in [0, 1)"));
+        }
+        let v = self.max_density_variation;
+        if !(v > 0.0 && v.is_finite()) {
+            return Err(err("max_density_variation", v, "must be finite and > 0"));
         }
         Ok(())
     }

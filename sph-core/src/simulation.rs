@@ -81,6 +81,18 @@ pub enum StepError {
         /// What the boundary reported.
         error: BoundaryError,
     },
+    /// A particle's density left ρ0 by more than
+    /// [`Parameters::max_density_variation`].
+    DensityVariation {
+        /// The step that failed, counted from 1 like [`StepReport::step`].
+        step: u64,
+        /// Stable id of the first particle found beyond the limit.
+        id: u64,
+        /// Its |ρ − ρ0|/ρ0.
+        variation: f64,
+        /// The limit.
+        limit: f64,
+    },
     /// A quantity became NaN or infinite.
     NonFinite {
         /// The step that failed, counted from 1 like [`StepReport::step`].
@@ -110,6 +122,18 @@ impl fmt::Display for StepError {
                 None => write!(f, "step {step}: {error}"),
             },
             StepError::Boundary { step, error } => write!(f, "step {step}: {error}"),
+            StepError::DensityVariation {
+                step,
+                id,
+                variation,
+                limit,
+            } => write!(
+                f,
+                "step {step}: particle {id}: density {:.2} % from the reference, beyond the {:.2} % allowed \
+                 (max_density_variation; the run went unstable)",
+                100.0 * variation,
+                100.0 * limit
+            ),
             StepError::NonFinite { step, id, quantity } => {
                 write!(
                     f,
@@ -782,7 +806,7 @@ impl<const D: usize> Simulation<D> {
                 && p.density[i].is_finite())
         });
         match bad {
-            None => Ok(()),
+            None => self.check_density_variation(),
             Some(i) => {
                 let quantity = if !p.position[i].iter().all(|v| v.is_finite()) {
                     "position"
@@ -797,6 +821,28 @@ impl<const D: usize> Simulation<D> {
                     quantity,
                 })
             }
+        }
+    }
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Stops the run where an integrated particle's density left ρ0 by more
+    /// than `max_density_variation`.
+    fn check_density_variation(&self) -> Result<(), StepError> {
+        let (p, rho0) = (&self.particles, self.parameters.reference_density);
+        let limit = self.parameters.max_density_variation;
+        let variation = |i: usize| (p.density[i] - rho0).abs() / rho0;
+        let bad = (0..p.len())
+            .into_par_iter()
+            .find_first(|&i| p.kind[i].is_integrated() && variation(i) > limit);
+        match bad {
+            None => Ok(()),
+            Some(i) => Err(StepError::DensityVariation {
+                step: self.step,
+                id: p.id[i],
+                variation: variation(i),
+                limit,
+            }),
         }
     }
 }
