@@ -11,7 +11,10 @@
 //! by the parser, with their line and column.
 
 use serde::{Deserialize, Serialize};
-use sph_boundary::{wall_particles, BufferRole, OpenBoundary, Prescription, Threshold, Wall, WallCondition};
+use sph_boundary::{
+    wall_particles, BufferLog, BufferRole, ForceHistory, OpenBoundary, Prescription, Threshold, Wall,
+    WallCondition,
+};
 use sph_core::prelude::*;
 use sph_geometry::{
     fluid_particles, wall_layers, Aabb, AxisBox, Ball, Difference, HalfSpace, Implicit, Intersection,
@@ -248,6 +251,9 @@ pub struct WallSpec {
     /// Velocity of the wall (m/s; default at rest).
     #[serde(default)]
     pub velocity: [f64; 2],
+    /// Whether to record the force on it (Marrone et al. 2013) as a series.
+    #[serde(default)]
+    pub record_force: bool,
 }
 
 /// How a buffer sets one quantity (sph_boundary's [`Prescription`]).
@@ -353,10 +359,15 @@ fn refuse(field: impl Into<String>, value: impl fmt::Debug, allowed: impl Into<S
     }
 }
 
-/// A built scene: the simulation with its boundaries attached, ready to step.
+/// A built scene: the simulation with its boundaries attached, ready to
+/// step, and the series its boundaries record.
 pub struct BuiltScene {
     /// The simulation.
     pub simulation: Simulation<2>,
+    /// (wall name, force series) of each wall with `record_force`.
+    pub forces: Vec<(String, ForceHistory<2>)>,
+    /// (name, bookkeeping series) of each open boundary.
+    pub buffers: Vec<(String, BufferLog)>,
 }
 
 impl Scene {
@@ -488,7 +499,7 @@ impl Scene {
                 });
             }
         }
-        let mut walls = Vec::new();
+        let (mut walls, mut forces) = (Vec::new(), Vec::new());
         for (k, spec) in self.walls.iter().enumerate() {
             let group = k as u32 + 1;
             let generated = wall_layers(solids[k].as_ref(), &window, dx, prm.support_radius());
@@ -500,13 +511,19 @@ impl Scene {
                 Condition::NoSlip => WallCondition::NoSlip,
                 Condition::FreeSlip => WallCondition::FreeSlip,
             };
-            walls
-                .push(Wall::new(&format!("wall {k}"), group, spec.solid.solid(), condition).moving(velocity));
+            let name = format!("wall {k}");
+            let mut wall = Wall::new(&name, group, spec.solid.solid(), condition).moving(velocity);
+            if spec.record_force {
+                forces.push((name, wall.record_forces()));
+            }
+            walls.push(wall);
         }
         let mut buffers = self.open_boundaries();
         self.check_overlap(&particles, &buffers)?;
-        for b in &mut buffers {
+        let mut logs = Vec::new();
+        for (b, spec) in buffers.iter_mut().zip(&self.open_boundaries) {
             b.claim(&mut particles);
+            logs.push((spec.name.clone(), b.record()));
         }
         let mut periodicity = Periodicity::none();
         periodicity.periodic = self.domain.periodic;
@@ -524,7 +541,11 @@ impl Scene {
         for b in buffers {
             simulation.add_boundary(std::boxed::Box::new(b));
         }
-        Ok(BuiltScene { simulation })
+        Ok(BuiltScene {
+            simulation,
+            forces,
+            buffers: logs,
+        })
     }
 
     fn open_boundaries(&self) -> Vec<OpenBoundary<2>> {

@@ -9,10 +9,13 @@
 
 use crate::progress::Progress;
 use serde::{Deserialize, Serialize};
+use sph_boundary::{BufferLog, BufferSample, ForceHistory, ForceSample};
 use sph_core::checkpoint::Checkpoint;
 use sph_core::prelude::*;
+use sph_io::scene::BuiltScene;
 use sph_io::{write_atomic, Scene, SnapshotSeries};
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// What a run did and what it cost.
@@ -54,28 +57,17 @@ fn particle_count(p: &Particles<2>) -> usize {
     p.len() - p.count(ParticleKind::Image)
 }
 
-/// The particle counts of each kind over time, rewritten whole (it is small).
-struct CountSeries {
+/// A CSV series, rewritten whole (atomically) at every output.
+struct Series {
     path: PathBuf,
-    rows: Vec<[f64; 5]>,
+    header: &'static [&'static str],
+    rows: Vec<Vec<f64>>,
 }
 
-impl CountSeries {
-    fn record(&mut self, p: &Particles<2>, time: f64) -> Result<(), String> {
-        let kinds = [
-            ParticleKind::Fluid,
-            ParticleKind::Inflow,
-            ParticleKind::Outflow,
-            ParticleKind::Wall,
-        ];
-        let mut row = [time; 5];
-        for (k, kind) in kinds.iter().enumerate() {
-            row[k + 1] = p.count(*kind) as f64;
-        }
-        self.rows.push(row);
+impl Series {
+    fn write(&self) -> Result<(), String> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        let header = ["time", "fluid", "inflow", "outflow", "wall"];
-        w.write_record(header).map_err(|e| e.to_string())?;
+        w.write_record(self.header).map_err(|e| e.to_string())?;
         for r in &self.rows {
             w.write_record(r.iter().map(|v| v.to_string()))
                 .map_err(|e| e.to_string())?;
@@ -85,41 +77,150 @@ impl CountSeries {
     }
 }
 
-/// The snapshots and the count series of a run.
+const COUNT_HEADER: &[&str] = &["time", "fluid", "inflow", "outflow", "wall", "fluid_mass"];
+const FORCE_HEADER: &[&str] = &["time", "pressure_x", "pressure_y", "viscous_x", "viscous_y"];
+const BUFFER_HEADER: &[&str] = &[
+    "time",
+    "buffer_particles",
+    "mass_flux",
+    "created",
+    "deleted",
+    "skipped",
+    "to_fluid",
+    "from_fluid",
+    "mass_created",
+    "mass_deleted",
+    "mass_to_fluid",
+    "mass_from_fluid",
+];
+
+/// The particle count of each kind and the fluid mass.
+fn count_row(p: &Particles<2>, time: f64) -> Vec<f64> {
+    let mut row = vec![time];
+    for kind in [
+        ParticleKind::Fluid,
+        ParticleKind::Inflow,
+        ParticleKind::Outflow,
+        ParticleKind::Wall,
+    ] {
+        row.push(p.count(kind) as f64);
+    }
+    let fluid_mass = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .map(|i| p.mass[i])
+        .sum();
+    row.push(fluid_mass);
+    row
+}
+
+fn force_row(f: &ForceSample<2>) -> Vec<f64> {
+    vec![f.time, f.pressure.x, f.pressure.y, f.viscous.x, f.viscous.y]
+}
+
+fn buffer_row(b: &BufferSample) -> Vec<f64> {
+    let t = &b.totals;
+    vec![
+        b.time,
+        b.buffer_particles as f64,
+        b.mass_flux,
+        t.created as f64,
+        t.deleted as f64,
+        t.skipped as f64,
+        t.to_fluid as f64,
+        t.from_fluid as f64,
+        t.mass_created,
+        t.mass_deleted,
+        t.mass_to_fluid,
+        t.mass_from_fluid,
+    ]
+}
+
+/// Moves what `log` recorded since the last call into rows.
+fn drain<T>(log: &Arc<Mutex<Vec<T>>>, row: impl Fn(&T) -> Vec<f64>) -> Vec<Vec<f64>> {
+    let taken = std::mem::take(&mut *log.lock().expect("series lock"));
+    taken.iter().map(row).collect()
+}
+
+/// The snapshots and the CSV series of a run: the counts, then the force
+/// on each recorded wall, then the bookkeeping of each open boundary.
 struct Outputs {
     snapshots: SnapshotSeries,
-    counts: CountSeries,
+    series: Vec<Series>,
+    forces: Vec<ForceHistory<2>>,
+    buffers: Vec<BufferLog>,
     folder: PathBuf,
     written: usize,
 }
 
 impl Outputs {
-    /// The outputs of `folder`, with the snapshots and count rows already written.
-    fn new(folder: &Path, snapshots: Vec<(f64, String)>, counts: Vec<[f64; 5]>) -> Self {
+    /// The outputs of `built` in `folder`, with the snapshots and series
+    /// rows already written (empty for a new run).
+    fn new(
+        folder: &Path,
+        built: &BuiltScene,
+        snapshots: Vec<(f64, String)>,
+        mut rows: Vec<Vec<Vec<f64>>>,
+    ) -> Self {
+        let mut next_rows = || {
+            if rows.is_empty() {
+                Vec::new()
+            } else {
+                rows.remove(0)
+            }
+        };
+        let mut series = vec![Series {
+            path: folder.join("counts.csv"),
+            header: COUNT_HEADER,
+            rows: next_rows(),
+        }];
+        for (name, _) in &built.forces {
+            series.push(Series {
+                path: folder.join(format!("force_{}.csv", name.replace(' ', "_"))),
+                header: FORCE_HEADER,
+                rows: next_rows(),
+            });
+        }
+        for (name, _) in &built.buffers {
+            series.push(Series {
+                path: folder.join(format!("boundary_{}.csv", name.replace(' ', "_"))),
+                header: BUFFER_HEADER,
+                rows: next_rows(),
+            });
+        }
         Self {
             written: snapshots.len(),
             snapshots: SnapshotSeries::resume(folder, "particles", snapshots),
-            counts: CountSeries {
-                path: folder.join("counts.csv"),
-                rows: counts,
-            },
+            series,
+            forces: built.forces.iter().map(|(_, f)| f.clone()).collect(),
+            buffers: built.buffers.iter().map(|(_, b)| b.clone()).collect(),
             folder: folder.to_path_buf(),
         }
     }
 
-    /// Writes a snapshot and a row of counts for the current state.
+    /// Writes a snapshot and every series up to the current state.
     fn write(&mut self, sim: &Simulation<2>) -> Result<(), String> {
         let p = sim.particles();
         self.snapshots
             .write(p, sim.time())
             .map_err(|e| io_error(&self.folder, e))?;
         self.written += 1;
-        self.counts.record(p, sim.time())
+        self.series[0].rows.push(count_row(p, sim.time()));
+        let forces = self.forces.iter().map(|f| drain(f, force_row));
+        let buffers = self.buffers.iter().map(|b| drain(b, buffer_row));
+        for (series, rows) in self.series[1..].iter_mut().zip(forces.chain(buffers)) {
+            series.rows.extend(rows);
+        }
+        self.series.iter().try_for_each(Series::write)
     }
 
     /// The time of the last snapshot (−∞ before the first).
     fn last_time(&self) -> f64 {
-        self.counts.rows.last().map_or(f64::NEG_INFINITY, |r| r[0])
+        self.series[0].rows.last().map_or(f64::NEG_INFINITY, |r| r[0])
+    }
+
+    /// Every series' rows, for a checkpoint.
+    fn rows(&self) -> Vec<Vec<Vec<f64>>> {
+        self.series.iter().map(|s| s.rows.clone()).collect()
     }
 }
 
@@ -129,7 +230,7 @@ impl Outputs {
 struct RunCheckpoint {
     simulation: Checkpoint<2>,
     snapshots: Vec<(f64, String)>,
-    counts: Vec<[f64; 5]>,
+    series: Vec<Vec<Vec<f64>>>,
     next_snapshot: f64,
 }
 
@@ -137,7 +238,7 @@ fn save(path: &Path, sim: &Simulation<2>, outputs: &Outputs, next_snapshot: f64)
     let state = RunCheckpoint {
         simulation: sim.checkpoint(),
         snapshots: outputs.snapshots.entries().to_vec(),
-        counts: outputs.counts.rows.clone(),
+        series: outputs.rows(),
         next_snapshot,
     };
     let bytes = serde_json::to_vec(&state).map_err(|e| e.to_string())?;
@@ -162,18 +263,23 @@ fn load(path: &Path) -> Result<RunCheckpoint, String> {
 /// end time; a run that goes unstable keeps its last good checkpoint.
 pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSummary, String> {
     let scene = Scene::read(scene_path).map_err(|e| e.to_string())?;
-    let mut sim = scene.build().map_err(|e| e.to_string())?.simulation;
+    let mut built = scene.build().map_err(|e| e.to_string())?;
     let folder = out.join(&scene.name);
     let checkpoint_path = folder.join("checkpoint.json");
     let interval = scene.output.snapshot_interval;
-    let mut outputs = Outputs::new(&folder, Vec::new(), Vec::new());
+    let mut outputs = Outputs::new(&folder, &built, Vec::new(), Vec::new());
     let mut next_snapshot = interval.unwrap_or(f64::INFINITY);
     if resume {
         let saved = load(&checkpoint_path)?;
-        sim.restore(saved.simulation).map_err(|e| e.to_string())?;
-        outputs = Outputs::new(&folder, saved.snapshots, saved.counts);
+        built
+            .simulation
+            .restore(saved.simulation)
+            .map_err(|e| e.to_string())?;
+        outputs = Outputs::new(&folder, &built, saved.snapshots, saved.series);
         next_snapshot = saved.next_snapshot;
-    } else if interval.is_some() {
+    }
+    let mut sim = built.simulation;
+    if !resume && interval.is_some() {
         outputs.write(&sim)?;
     }
     let every = scene.output.checkpoint_interval.unwrap_or(f64::INFINITY);

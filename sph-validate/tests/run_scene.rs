@@ -28,7 +28,7 @@ fn channel_scene(dir: &Path, end: f64, change: impl Fn(&mut Value)) -> PathBuf {
 #[test]
 fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
     let dir = scratch("ok");
-    let scene = channel_scene(&dir, 0.04, |_| {});
+    let scene = channel_scene(&dir, 0.04, |s| s["walls"][0]["record_force"] = json!(true));
     let summary = run_scene(&scene, &dir, false).expect("the scene starts");
     assert!(summary.completed(), "{}", summary.status);
     assert!(summary.time >= 0.04);
@@ -47,7 +47,15 @@ fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
     }
     let counts = std::fs::read_to_string(folder.join("counts.csv")).unwrap();
     assert_eq!(counts.lines().count(), 1 + summary.snapshots);
-    assert!(counts.starts_with("time,fluid,inflow,outflow,wall"));
+    assert!(counts.starts_with("time,fluid,inflow,outflow,wall,fluid_mass"));
+    // One momentum evaluation per leapfrog step, each recording the force on the bed.
+    let forces = std::fs::read_to_string(folder.join("force_wall_0.csv")).unwrap();
+    assert_eq!(forces.lines().count() as u64, 1 + summary.steps);
+    for buffer in ["inflow", "outflow"] {
+        let series = std::fs::read_to_string(folder.join(format!("boundary_{buffer}.csv"))).unwrap();
+        assert_eq!(series.lines().count() as u64, 1 + summary.steps, "one row a step");
+        assert!(series.starts_with("time,buffer_particles,mass_flux,created,deleted"));
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
