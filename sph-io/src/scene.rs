@@ -372,12 +372,51 @@ pub struct BuiltScene {
 
 impl Scene {
     /// Parses a scene from JSON text; `source` names it in messages.
+    ///
+    /// `parameters` may give `mach_number` instead of `sound_speed`:
+    /// c0 = reference_velocity / Ma.
     pub fn from_json(text: &str, source: &str) -> Result<Self, SceneError> {
-        serde_json::from_str(text).map_err(|e| SceneError {
+        let invalid = |e: serde_json::Error| SceneError {
             field: source.to_string(),
             value: "(the file)".to_string(),
             allowed: format!("not a valid scene: {e}"),
-        })
+        };
+        let value: serde_json::Value = serde_json::from_str(text).map_err(invalid)?;
+        let Some(mach) = value.pointer("/parameters/mach_number").cloned() else {
+            // Parsed from the text, so that errors carry their line and column.
+            return serde_json::from_str(text).map_err(invalid);
+        };
+        let mut value = value;
+        let parameters = value["parameters"]
+            .as_object_mut()
+            .expect("parameters is an object");
+        if let Some(c0) = parameters.get("sound_speed") {
+            return Err(refuse(
+                "parameters.mach_number",
+                &mach,
+                format!("give sound_speed ({c0}) or mach_number, not both"),
+            ));
+        }
+        let ma = mach.as_f64().filter(|&m| m > 0.0 && m <= 0.1).ok_or_else(|| {
+            refuse(
+                "parameters.mach_number",
+                &mach,
+                "must be a number in (0, 0.1] (Eq. 4)",
+            )
+        })?;
+        let u = parameters
+            .get("reference_velocity")
+            .and_then(|u| u.as_f64())
+            .ok_or_else(|| {
+                refuse(
+                    "parameters.reference_velocity",
+                    parameters.get("reference_velocity"),
+                    "a number is needed with mach_number",
+                )
+            })?;
+        parameters.remove("mach_number");
+        parameters.insert("sound_speed".to_string(), serde_json::json!(u / ma));
+        serde_json::from_value(value).map_err(invalid)
     }
 
     /// Reads and parses a scene file.

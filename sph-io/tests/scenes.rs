@@ -122,3 +122,23 @@ fn overlapping_inflow_and_outflow_zones_are_refused() {
         "{e}"
     );
 }
+
+#[test]
+fn a_mach_number_may_stand_for_the_sound_speed() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    let parameters = scene["parameters"].as_object_mut().unwrap();
+    parameters.remove("sound_speed");
+    parameters.insert("mach_number".into(), json!(0.05));
+    let parsed = Scene::from_json(&scene.to_string(), "test scene").unwrap();
+    let u = parsed.parameters.reference_velocity;
+    assert!((parsed.parameters.sound_speed - u / 0.05).abs() < 1e-12);
+
+    scene["parameters"]["mach_number"] = json!(0.2);
+    let e = Scene::from_json(&scene.to_string(), "test scene").unwrap_err();
+    assert_eq!(e.field, "parameters.mach_number");
+    assert!(e.allowed.contains("(0, 0.1]"), "{e}");
+
+    scene["parameters"]["sound_speed"] = json!(30.0);
+    let e = Scene::from_json(&scene.to_string(), "test scene").unwrap_err();
+    assert!(e.allowed.contains("not both"), "{e}");
+}
