@@ -41,6 +41,7 @@ pub mod continuity_delta;
 pub mod eos;
 pub mod free_surface;
 pub mod hooks;
+pub mod interpolation;
 pub mod kernel;
 pub mod math;
 pub mod momentum;

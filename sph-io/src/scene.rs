@@ -324,6 +324,37 @@ pub struct OutputSpec {
     /// Simulated time between checkpoints (s); without it a checkpoint is
     /// written only at the end.
     pub checkpoint_interval: Option<f64>,
+    /// Points where velocity and pressure are sampled at every snapshot
+    /// (`probes.csv`).
+    pub probes: Vec<[f64; 2]>,
+    /// Velocity and pressure along segments at every snapshot
+    /// (`profile_NAME.csv`).
+    pub profiles: Vec<ProfileSpec>,
+}
+
+/// A segment sampled at evenly spaced points.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSpec {
+    /// Name of the output file.
+    pub name: String,
+    /// First point.
+    pub from: [f64; 2],
+    /// Last point.
+    pub to: [f64; 2],
+    /// Number of points, ends included (at least 2).
+    pub points: usize,
+}
+
+impl ProfileSpec {
+    /// The sampled points.
+    pub fn positions(&self) -> Vec<Point<2>> {
+        let (a, b) = (point(self.from), point(self.to));
+        let last = (self.points.max(2) - 1) as f64;
+        (0..self.points)
+            .map(|k| a + (b - a) * (k as f64 / last))
+            .collect()
+    }
 }
 
 /// A scene that cannot run: the field (as spelled in the file), the value
@@ -460,6 +491,15 @@ impl Scene {
         ] {
             if let Some(dt) = interval.filter(|&dt| !positive(dt)) {
                 return Err(refuse(field, dt, "must be positive"));
+            }
+        }
+        for (k, profile) in self.output.profiles.iter().enumerate() {
+            if profile.points < 2 {
+                return Err(refuse(
+                    format!("output.profiles[{k}].points"),
+                    profile.points,
+                    "a profile needs at least 2 points",
+                ));
             }
         }
         let support = self.parameters.support_radius();

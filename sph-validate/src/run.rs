@@ -11,6 +11,7 @@ use crate::progress::Progress;
 use serde::{Deserialize, Serialize};
 use sph_boundary::{BufferLog, BufferSample, ForceHistory, ForceSample};
 use sph_core::checkpoint::Checkpoint;
+use sph_core::interpolation::{interpolate, Sample};
 use sph_core::prelude::*;
 use sph_io::scene::BuiltScene;
 use sph_io::{write_atomic, Scene, SnapshotSeries};
@@ -60,14 +61,14 @@ fn particle_count(p: &Particles<2>) -> usize {
 /// A CSV series, rewritten whole (atomically) at every output.
 struct Series {
     path: PathBuf,
-    header: &'static [&'static str],
+    header: Vec<String>,
     rows: Vec<Vec<f64>>,
 }
 
 impl Series {
     fn write(&self) -> Result<(), String> {
         let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(self.header).map_err(|e| e.to_string())?;
+        w.write_record(&self.header).map_err(|e| e.to_string())?;
         for r in &self.rows {
             w.write_record(r.iter().map(|v| v.to_string()))
                 .map_err(|e| e.to_string())?;
@@ -141,15 +142,35 @@ fn drain<T>(log: &Arc<Mutex<Vec<T>>>, row: impl Fn(&T) -> Vec<f64>) -> Vec<Vec<f
     taken.iter().map(row).collect()
 }
 
-/// The snapshots and the CSV series of a run: the counts, then the force
-/// on each recorded wall, then the bookkeeping of each open boundary.
+/// The snapshots and the CSV series of a run: the counts, the force on
+/// each recorded wall, the bookkeeping of each open boundary, the probes
+/// (if any), then each profile.
 struct Outputs {
     snapshots: SnapshotSeries,
     series: Vec<Series>,
     forces: Vec<ForceHistory<2>>,
     buffers: Vec<BufferLog>,
+    probes: Vec<Vector<2>>,
+    profiles: Vec<Vec<Vector<2>>>,
     folder: PathBuf,
     written: usize,
+}
+
+fn header(names: &[&str]) -> Vec<String> {
+    names.iter().map(|s| s.to_string()).collect()
+}
+
+/// Samples of the flow at `points`, NaN where no particle is near.
+fn samples(sim: &Simulation<2>, points: &[Vector<2>]) -> Result<Vec<Sample<2>>, String> {
+    let prm = sim.parameters();
+    interpolate(
+        sim.particles(),
+        points,
+        prm.kernel,
+        prm.smoothing_length(),
+        sim.periodicity(),
+    )
+    .map_err(|e| format!("cannot sample the flow: {e}"))
 }
 
 impl Outputs {
@@ -157,6 +178,7 @@ impl Outputs {
     /// rows already written (empty for a new run).
     fn new(
         folder: &Path,
+        scene: &Scene,
         built: &BuiltScene,
         snapshots: Vec<(f64, String)>,
         mut rows: Vec<Vec<Vec<f64>>>,
@@ -170,20 +192,44 @@ impl Outputs {
         };
         let mut series = vec![Series {
             path: folder.join("counts.csv"),
-            header: COUNT_HEADER,
+            header: header(COUNT_HEADER),
             rows: next_rows(),
         }];
         for (name, _) in &built.forces {
             series.push(Series {
                 path: folder.join(format!("force_{}.csv", name.replace(' ', "_"))),
-                header: FORCE_HEADER,
+                header: header(FORCE_HEADER),
                 rows: next_rows(),
             });
         }
         for (name, _) in &built.buffers {
             series.push(Series {
                 path: folder.join(format!("boundary_{}.csv", name.replace(' ', "_"))),
-                header: BUFFER_HEADER,
+                header: header(BUFFER_HEADER),
+                rows: next_rows(),
+            });
+        }
+        let probes: Vec<Vector<2>> = scene
+            .output
+            .probes
+            .iter()
+            .map(|p| Vector::<2>::new(p[0], p[1]))
+            .collect();
+        if !probes.is_empty() {
+            let mut names = vec!["time".to_string()];
+            for k in 0..probes.len() {
+                names.extend([format!("u_{k}"), format!("v_{k}"), format!("p_{k}")]);
+            }
+            series.push(Series {
+                path: folder.join("probes.csv"),
+                header: names,
+                rows: next_rows(),
+            });
+        }
+        for profile in &scene.output.profiles {
+            series.push(Series {
+                path: folder.join(format!("profile_{}.csv", profile.name)),
+                header: header(&["time", "s", "x", "y", "u", "v", "p"]),
                 rows: next_rows(),
             });
         }
@@ -193,6 +239,8 @@ impl Outputs {
             series,
             forces: built.forces.iter().map(|(_, f)| f.clone()).collect(),
             buffers: built.buffers.iter().map(|(_, b)| b.clone()).collect(),
+            probes,
+            profiles: scene.output.profiles.iter().map(|p| p.positions()).collect(),
             folder: folder.to_path_buf(),
         }
     }
@@ -207,8 +255,29 @@ impl Outputs {
         self.series[0].rows.push(count_row(p, sim.time()));
         let forces = self.forces.iter().map(|f| drain(f, force_row));
         let buffers = self.buffers.iter().map(|b| drain(b, buffer_row));
-        for (series, rows) in self.series[1..].iter_mut().zip(forces.chain(buffers)) {
-            series.rows.extend(rows);
+        let mut next = 1;
+        for rows in forces.chain(buffers).collect::<Vec<_>>() {
+            self.series[next].rows.extend(rows);
+            next += 1;
+        }
+        let t = sim.time();
+        if !self.probes.is_empty() {
+            let mut row = vec![t];
+            for s in samples(sim, &self.probes)? {
+                row.extend([s.velocity.x, s.velocity.y, s.pressure]);
+            }
+            self.series[next].rows.push(row);
+            next += 1;
+        }
+        for points in &self.profiles {
+            let first = points[0];
+            for (x, s) in points.iter().zip(samples(sim, points)?) {
+                let along = (x - first).norm();
+                self.series[next]
+                    .rows
+                    .push(vec![t, along, x.x, x.y, s.velocity.x, s.velocity.y, s.pressure]);
+            }
+            next += 1;
         }
         self.series.iter().try_for_each(Series::write)
     }
@@ -267,7 +336,7 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
     let folder = out.join(&scene.name);
     let checkpoint_path = folder.join("checkpoint.json");
     let interval = scene.output.snapshot_interval;
-    let mut outputs = Outputs::new(&folder, &built, Vec::new(), Vec::new());
+    let mut outputs = Outputs::new(&folder, &scene, &built, Vec::new(), Vec::new());
     let mut next_snapshot = interval.unwrap_or(f64::INFINITY);
     if resume {
         let saved = load(&checkpoint_path)?;
@@ -275,7 +344,7 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
             .simulation
             .restore(saved.simulation)
             .map_err(|e| e.to_string())?;
-        outputs = Outputs::new(&folder, &built, saved.snapshots, saved.series);
+        outputs = Outputs::new(&folder, &scene, &built, saved.snapshots, saved.series);
         next_snapshot = saved.next_snapshot;
     }
     let mut sim = built.simulation;

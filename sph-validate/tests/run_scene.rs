@@ -28,7 +28,12 @@ fn channel_scene(dir: &Path, end: f64, change: impl Fn(&mut Value)) -> PathBuf {
 #[test]
 fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
     let dir = scratch("ok");
-    let scene = channel_scene(&dir, 0.04, |s| s["walls"][0]["record_force"] = json!(true));
+    let scene = channel_scene(&dir, 0.04, |s| {
+        s["walls"][0]["record_force"] = json!(true);
+        s["output"]["probes"] = json!([[1.0, 0.5], [5.0, 5.0]]);
+        s["output"]["profiles"] =
+            json!([{ "name": "middle", "from": [1.0, 0.1], "to": [1.0, 0.9], "points": 9 }]);
+    });
     let summary = run_scene(&scene, &dir, false).expect("the scene starts");
     assert!(summary.completed(), "{}", summary.status);
     assert!(summary.time >= 0.04);
@@ -51,6 +56,25 @@ fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
     // One momentum evaluation per leapfrog step, each recording the force on the bed.
     let forces = std::fs::read_to_string(folder.join("force_wall_0.csv")).unwrap();
     assert_eq!(forces.lines().count() as u64, 1 + summary.steps);
+    // The probes, one row per snapshot; the second lies outside the fluid.
+    let probes = std::fs::read_to_string(folder.join("probes.csv")).unwrap();
+    let rows: Vec<&str> = probes.lines().collect();
+    assert_eq!(rows[0], "time,u_0,v_0,p_0,u_1,v_1,p_1");
+    assert_eq!(rows.len(), 1 + summary.snapshots);
+    assert!(rows[1].ends_with("NaN,NaN,NaN"), "{}", rows[1]);
+    // The profile at x = H still follows Eq. 9 this early: u(H)(2y − y²).
+    let profile = std::fs::read_to_string(folder.join("profile_middle.csv")).unwrap();
+    assert_eq!(profile.lines().count(), 1 + 9 * summary.snapshots);
+    let surface_speed = 0.2712471198003769;
+    for line in profile.lines().skip(1) {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let (y, u) = (v[3], v[4]);
+        let exact = surface_speed * (2.0 * y - y * y);
+        assert!(
+            (u / exact - 1.0).abs() < 0.02,
+            "u = {u} at y = {y}, Eq. 9: {exact}"
+        );
+    }
     for buffer in ["inflow", "outflow"] {
         let series = std::fs::read_to_string(folder.join(format!("boundary_{buffer}.csv"))).unwrap();
         assert_eq!(series.lines().count() as u64, 1 + summary.steps, "one row a step");
