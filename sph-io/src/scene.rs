@@ -321,6 +321,8 @@ pub struct RunSpec {
 pub struct OutputSpec {
     /// Simulated time between particle snapshots (s); none if absent.
     pub snapshot_interval: Option<f64>,
+    /// Steps between particle snapshots, besides (or instead of) the interval.
+    pub snapshot_every_steps: Option<u64>,
     /// Simulated time between checkpoints (s); without it a checkpoint is
     /// written only at the end.
     pub checkpoint_interval: Option<f64>,
@@ -492,6 +494,9 @@ impl Scene {
             if let Some(dt) = interval.filter(|&dt| !positive(dt)) {
                 return Err(refuse(field, dt, "must be positive"));
             }
+        }
+        if self.output.snapshot_every_steps == Some(0) {
+            return Err(refuse("output.snapshot_every_steps", 0, "must be at least 1"));
         }
         for (k, profile) in self.output.profiles.iter().enumerate() {
             if profile.points < 2 {

@@ -348,7 +348,9 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
         next_snapshot = saved.next_snapshot;
     }
     let mut sim = built.simulation;
-    if !resume && interval.is_some() {
+    let every_steps = scene.output.snapshot_every_steps;
+    let snapshots_wanted = interval.is_some() || every_steps.is_some();
+    if !resume && snapshots_wanted {
         outputs.write(&sim)?;
     }
     let every = scene.output.checkpoint_interval.unwrap_or(f64::INFINITY);
@@ -368,8 +370,11 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
             scene.run.end_time,
             sim.particles().len(),
         );
-        if sim.time() >= next_snapshot {
-            next_snapshot += interval.unwrap_or(f64::INFINITY);
+        let by_step = every_steps.is_some_and(|n| sim.step_count() % n == 0);
+        if sim.time() >= next_snapshot || by_step {
+            while next_snapshot <= sim.time() {
+                next_snapshot += interval.unwrap_or(f64::INFINITY);
+            }
             outputs.write(&sim)?;
         }
         if sim.time() >= next_checkpoint {
@@ -380,7 +385,7 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
     progress.finish();
     let wall = started.elapsed().as_secs_f64();
     // The final state, if the last snapshot was taken before it.
-    if interval.is_some() && outputs.last_time() < sim.time() {
+    if snapshots_wanted && outputs.last_time() < sim.time() {
         outputs.write(&sim)?;
     }
     if status == "completed" {

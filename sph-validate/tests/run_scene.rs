@@ -160,3 +160,18 @@ fn resuming_without_a_checkpoint_says_where_it_looked() {
     assert!(e.contains("checkpoint.json"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn snapshots_can_be_taken_every_n_steps() {
+    let dir = scratch("every-steps");
+    let scene = channel_scene(&dir, 0.04, |s| {
+        s["output"].as_object_mut().unwrap().remove("snapshot_interval");
+        s["output"]["snapshot_every_steps"] = json!(10);
+    });
+    let summary = run_scene(&scene, &dir, false).unwrap();
+    assert!(summary.completed());
+    // At the start, every 10 steps, and at the end.
+    let expected = 1 + summary.steps / 10 + u64::from(summary.steps % 10 != 0);
+    assert_eq!(summary.snapshots as u64, expected, "{} steps", summary.steps);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
