@@ -539,6 +539,47 @@ impl Scene {
     /// regions hold no fluid and one whose buffers overlap.
     pub fn build(&self) -> Result<BuiltScene, SceneError> {
         self.validate()?;
+        let mut particles = Particles::new();
+        self.fill_fluid(&mut particles)?;
+        let (walls, forces) = self.walls(&mut particles);
+        let mut buffers = self.open_boundaries();
+        self.check_overlap(&particles, &buffers)?;
+        let mut logs = Vec::new();
+        for (b, spec) in buffers.iter_mut().zip(&self.open_boundaries) {
+            b.claim(&mut particles);
+            logs.push((spec.name.clone(), b.record()));
+        }
+        let mut periodicity = Periodicity::none();
+        periodicity.periodic = self.domain.periodic;
+        periodicity.lower = point(self.domain.lower);
+        periodicity.upper = point(self.domain.upper);
+        let mut simulation =
+            Simulation::new(particles, self.parameters.clone(), periodicity).map_err(|e| SceneError {
+                field: "parameters".to_string(),
+                value: "(the scene)".to_string(),
+                allowed: e.to_string(),
+            })?;
+        for w in walls {
+            simulation.add_boundary(std::boxed::Box::new(w));
+        }
+        for b in buffers {
+            simulation.add_boundary(std::boxed::Box::new(b));
+        }
+        Ok(BuiltScene {
+            simulation,
+            forces,
+            buffers: logs,
+        })
+    }
+
+    fn window(&self) -> Aabb<2> {
+        Aabb::new(point(self.domain.lower), point(self.domain.upper))
+    }
+
+    /// The fluid of every region, on the lattice of spacing Δx through the
+    /// origin, inside the domain and outside every wall, with its initial
+    /// state (density from the pressure by the equation of state).
+    fn fill_fluid(&self, particles: &mut Particles<2>) -> Result<(), SceneError> {
         let prm = &self.parameters;
         let dx = prm.particle_spacing;
         let eos = EquationOfState {
@@ -546,20 +587,18 @@ impl Scene {
             reference_density: prm.reference_density,
             background_pressure: prm.background_pressure,
         };
-        let solids: Vec<Solid<2>> = self.walls.iter().map(|w| w.solid.solid()).collect();
-        let all_solids = Union(self.walls.iter().map(|w| w.solid.solid()).collect());
+        let solids = Union(self.walls.iter().map(|w| w.solid.solid()).collect());
+        let cut = (!self.walls.is_empty()).then_some(&solids as &dyn Implicit<2>);
         let lattice = Lattice {
             origin: Point::<2>::zeros(),
             spacing: dx,
         };
-        let window = Aabb::new(point(self.domain.lower), point(self.domain.upper));
-        let mut particles = Particles::new();
+        let window = self.window();
         for (k, region) in self.fluid.iter().enumerate() {
             let shape = Intersection(vec![
                 region.shape.solid(),
                 std::boxed::Box::new(AxisBox::new(window.lower, window.upper)) as Solid<2>,
             ]);
-            let cut = (!solids.is_empty()).then_some(&all_solids as &dyn Implicit<2>);
             let positions = fluid_particles(&shape, cut, &lattice);
             if positions.is_empty() {
                 return Err(refuse(
@@ -583,10 +622,25 @@ impl Scene {
                 });
             }
         }
+        Ok(())
+    }
+
+    /// The walls (groups 1, 2, …) with their particles, to the depth of the
+    /// kernel support inside the domain, and the force series of those
+    /// that record one.
+    fn walls(&self, particles: &mut Particles<2>) -> (Vec<Wall<2>>, Vec<(String, ForceHistory<2>)>) {
+        let prm = &self.parameters;
+        let window = self.window();
         let (mut walls, mut forces) = (Vec::new(), Vec::new());
         for (k, spec) in self.walls.iter().enumerate() {
             let group = k as u32 + 1;
-            let generated = wall_layers(solids[k].as_ref(), &window, dx, prm.support_radius());
+            let solid = spec.solid.solid();
+            let generated = wall_layers(
+                solid.as_ref(),
+                &window,
+                prm.particle_spacing,
+                prm.support_radius(),
+            );
             let velocity = point(spec.velocity);
             for p in wall_particles(&generated, group, prm.reference_density) {
                 particles.push(Particle { velocity, ..p });
@@ -596,40 +650,13 @@ impl Scene {
                 Condition::FreeSlip => WallCondition::FreeSlip,
             };
             let name = format!("wall {k}");
-            let mut wall = Wall::new(&name, group, spec.solid.solid(), condition).moving(velocity);
+            let mut wall = Wall::new(&name, group, solid, condition).moving(velocity);
             if spec.record_force {
                 forces.push((name, wall.record_forces()));
             }
             walls.push(wall);
         }
-        let mut buffers = self.open_boundaries();
-        self.check_overlap(&particles, &buffers)?;
-        let mut logs = Vec::new();
-        for (b, spec) in buffers.iter_mut().zip(&self.open_boundaries) {
-            b.claim(&mut particles);
-            logs.push((spec.name.clone(), b.record()));
-        }
-        let mut periodicity = Periodicity::none();
-        periodicity.periodic = self.domain.periodic;
-        periodicity.lower = point(self.domain.lower);
-        periodicity.upper = point(self.domain.upper);
-        let mut simulation =
-            Simulation::new(particles, prm.clone(), periodicity).map_err(|e| SceneError {
-                field: "parameters".to_string(),
-                value: "(the scene)".to_string(),
-                allowed: e.to_string(),
-            })?;
-        for w in walls {
-            simulation.add_boundary(std::boxed::Box::new(w));
-        }
-        for b in buffers {
-            simulation.add_boundary(std::boxed::Box::new(b));
-        }
-        Ok(BuiltScene {
-            simulation,
-            forces,
-            buffers: logs,
-        })
+        (walls, forces)
     }
 
     fn open_boundaries(&self) -> Vec<OpenBoundary<2>> {
