@@ -175,3 +175,32 @@ fn snapshots_can_be_taken_every_n_steps() {
     assert_eq!(summary.snapshots as u64, expected, "{} steps", summary.steps);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_run_that_goes_unstable_keeps_its_last_good_checkpoint() {
+    let dir = scratch("last-good");
+    // Thrown at its bed at 2 m/s, the channel is compressed beyond the
+    // density limit within a few steps, after its first checkpoints.
+    let scene = channel_scene(&dir, 0.1, |s| {
+        s["fluid"][0]["velocity"] = json!({ "uniform": [0.0, -2.0] });
+        s["output"]["checkpoint_interval"] = json!(0.004);
+    });
+    let failed = run_scene(&scene, &dir, false).unwrap();
+    assert!(
+        failed.status.contains("max_density_variation"),
+        "{}",
+        failed.status
+    );
+    let file = dir.join("open-channel-re10/checkpoint.json");
+    let saved: Value = serde_json::from_str(&std::fs::read_to_string(&file).unwrap()).unwrap();
+    let saved_step = saved["simulation"]["step"].as_u64().unwrap();
+    assert!(
+        saved_step > 0 && saved_step < failed.steps + 1,
+        "saved at step {saved_step}"
+    );
+    assert!(saved["simulation"]["time"].as_f64().unwrap() < failed.time);
+    // Resumed from it, the run fails again at the same step, the same way.
+    let again = run_scene(&scene, &dir, true).unwrap();
+    assert_eq!(again.status, failed.status);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
