@@ -29,6 +29,9 @@ use std::path::Path;
 pub struct Scene {
     /// Name of the run (output files carry it).
     pub name: String,
+    /// What the scene is, where it comes from, and the choices it makes.
+    #[serde(default)]
+    pub description: String,
     /// Numerics and fluid properties.
     pub parameters: Parameters<2>,
     /// The region particles live in (walls are generated inside it).
@@ -286,7 +289,8 @@ pub struct OpenBoundarySpec {
     /// Half the buffer's extent along the threshold (default: unbounded).
     #[serde(default)]
     pub half_width: Option<f64>,
-    /// Buffer width (m); default the kernel support R = κh, the least allowed.
+    /// Buffer width (m); default the kernel support R = κh rounded up to
+    /// whole layers of Δx ([`default_buffer_width`]); at least R.
     #[serde(default)]
     pub width: Option<f64>,
     /// How the buffer sets the velocity.
@@ -673,7 +677,7 @@ impl Scene {
                     Role::Inflow => BufferRole::Inflow,
                     Role::Outflow => BufferRole::Outflow,
                 };
-                let width = b.width.unwrap_or_else(|| prm.support_radius());
+                let width = b.width.unwrap_or_else(|| default_buffer_width(prm));
                 let group = 1000 + k as u32;
                 OpenBoundary::new(&b.name, role, group, threshold, width)
                     .velocity(vector_mode(&b.velocity))
@@ -701,6 +705,19 @@ impl Scene {
         }
         Ok(())
     }
+}
+
+/// The kernel support R = κh rounded up to a whole number of layers Δx.
+///
+/// Decision: a buffer's images continue it periodically, one buffer width
+/// beyond its far end, and a buffer filled from the lattice holds whole
+/// layers; with R = 4.5Δx (the quintic kernel at h = 1.5Δx) the images of
+/// its four layers would stand 1.5Δx beyond its last layer instead of Δx.
+/// Rounding the width up to 5Δx keeps the continuation on the lattice.
+pub fn default_buffer_width(parameters: &Parameters<2>) -> f64 {
+    let dx = parameters.particle_spacing;
+    let layers = (parameters.support_radius() / dx * (1.0 - 1e-12)).ceil();
+    layers * dx
 }
 
 fn vector_mode(mode: &Mode<VectorField>) -> Prescription<2, Vector<2>> {

@@ -142,3 +142,20 @@ fn a_mach_number_may_stand_for_the_sound_speed() {
     let e = Scene::from_json(&scene.to_string(), "test scene").unwrap_err();
     assert!(e.allowed.contains("not both"), "{e}");
 }
+
+#[test]
+fn the_cylinder_scene_builds_the_paper_case_and_runs() {
+    let scene = repository_scene("cylinder_re200.json");
+    let mut sim = build(&scene).expect("the scene builds");
+    let p = sim.particles();
+    let fluid = p.count(ParticleKind::Fluid);
+    // 600 × 320 lattice points between the thresholds, less those within
+    // Δx/2 of the cylinder: π (D/2 + Δx/2)² / Δx² ≈ 1320.
+    assert!((192_000 - fluid).abs_diff(1320) < 30, "{fluid} fluid particles");
+    // R = 4.5 Δx rounded up to five whole layers.
+    assert_eq!(p.count(ParticleKind::Inflow), 5 * 320);
+    assert_eq!(p.count(ParticleKind::Outflow), 5 * 320);
+    for _ in 0..2 {
+        sim.step().expect("the cylinder runs");
+    }
+}
