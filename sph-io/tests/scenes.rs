@@ -26,8 +26,14 @@ fn refused(scene: &Value) -> SceneError {
 }
 
 #[test]
-fn the_open_channel_scene_builds_the_paper_case_and_runs() {
-    let scene = repository_scene("open_channel_re10.json");
+fn the_open_channel_scenes_build_the_paper_case_and_run() {
+    for file in ["open_channel_re10.json", "open_channel_re100.json"] {
+        open_channel_builds_and_runs(file);
+    }
+}
+
+fn open_channel_builds_and_runs(file: &str) {
+    let scene = repository_scene(file);
     let mut sim = build(&scene).expect("the scene builds");
     let p = sim.particles();
     assert_eq!(
