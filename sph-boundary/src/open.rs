@@ -125,8 +125,10 @@ impl<const D: usize> Threshold<D> {
     }
 }
 
-/// Whether a buffer feeds the fluid or drains it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Whether a buffer feeds the fluid or drains it (`inflow` or `outflow` in a
+/// scene file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum BufferRole {
     /// Upstream of the fluid; its particles are [`ParticleKind::Inflow`].
     Inflow,

@@ -50,8 +50,10 @@ use sph_core::prelude::*;
 use sph_geometry::{Implicit, WallParticle};
 use std::sync::{Arc, Mutex};
 
-/// What a wall imposes on the tangential flow.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What a wall imposes on the tangential flow (`no_slip` or `free_slip` in
+/// a scene file).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
 pub enum WallCondition {
     /// u = u_wall on the wall.
     NoSlip,

@@ -124,11 +124,15 @@ mod tests {
         p
     }
 
+    fn sample(p: &Particles<2>, points: &[Vector<2>]) -> Vec<Sample<2>> {
+        interpolate(p, points, KernelChoice::WendlandC2, 0.2, &Periodicity::none()).unwrap()
+    }
+
     #[test]
     fn interpolation_reads_uniform_fields_exactly_linear_ones_to_second_order_and_skips_walls() {
         let p = lattice();
         let points = [Vector::<2>::new(1.0, 1.0), Vector::<2>::new(0.73, 0.41)];
-        let s = interpolate(&p, &points, KernelChoice::WendlandC2, 0.2, &Periodicity::none()).unwrap();
+        let s = sample(&p, &points);
         // Uniform fields are exact anywhere; linear ones at a point of
         // lattice symmetry, and to second order elsewhere.
         let tolerance = [1e-12, 1e-4];
@@ -141,28 +145,14 @@ mod tests {
             assert!((v.pressure - 100.0 * x.y).abs() < tol * 100.0, "{v:?} at {x:?}");
         }
         // Next to the wall rows the wall particles (pressure ≤ 0 here) are not read.
-        let near_wall = interpolate(
-            &p,
-            &[Vector::<2>::new(1.0, 0.01)],
-            KernelChoice::WendlandC2,
-            0.2,
-            &Periodicity::none(),
-        )
-        .unwrap()[0];
+        let near_wall = sample(&p, &[Vector::<2>::new(1.0, 0.01)])[0];
         assert!(near_wall.pressure > 0.0, "{near_wall:?}");
     }
 
     #[test]
     fn a_point_outside_the_fluid_reads_nan() {
         let p = lattice();
-        let s = interpolate(
-            &p,
-            &[Vector::<2>::new(10.0, 10.0)],
-            KernelChoice::WendlandC2,
-            0.2,
-            &Periodicity::none(),
-        )
-        .unwrap();
+        let s = sample(&p, &[Vector::<2>::new(10.0, 10.0)]);
         assert!(s[0].pressure.is_nan() && s[0].velocity.x.is_nan());
     }
 }

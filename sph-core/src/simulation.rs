@@ -823,9 +823,7 @@ impl<const D: usize> Simulation<D> {
             }
         }
     }
-}
 
-impl<const D: usize> Simulation<D> {
     /// Stops the run where an integrated particle's density left ρ0 by more
     /// than `max_density_variation`.
     fn check_density_variation(&self) -> Result<(), StepError> {

@@ -233,16 +233,6 @@ pub struct FluidRegion {
     pub pressure: ScalarField,
 }
 
-/// The condition a wall imposes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Condition {
-    /// u = u_wall on the wall.
-    NoSlip,
-    /// No shear, no normal flow.
-    FreeSlip,
-}
-
 /// A wall: its solid, condition and velocity.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -250,7 +240,7 @@ pub struct WallSpec {
     /// The solid; its particles fill it to the kernel support inside the domain.
     pub solid: Shape,
     /// No-slip or free-slip.
-    pub condition: Condition,
+    pub condition: WallCondition,
     /// Velocity of the wall (m/s; default at rest).
     #[serde(default)]
     pub velocity: [f64; 2],
@@ -281,7 +271,7 @@ pub struct OpenBoundarySpec {
     /// Name in messages and outputs.
     pub name: String,
     /// `inflow` or `outflow`.
-    pub role: Role,
+    pub role: BufferRole,
     /// A point of the threshold.
     pub point: [f64; 2],
     /// Normal from the fluid into the buffer.
@@ -299,16 +289,6 @@ pub struct OpenBoundarySpec {
     /// How the buffer sets the pressure.
     #[serde(default)]
     pub pressure: Mode<ScalarField>,
-}
-
-/// Whether a buffer feeds or drains the fluid.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Role {
-    /// Upstream of the fluid.
-    Inflow,
-    /// Downstream of the fluid.
-    Outflow,
 }
 
 /// How long to run.
@@ -649,12 +629,8 @@ impl Scene {
             for p in wall_particles(&generated, group, prm.reference_density) {
                 particles.push(Particle { velocity, ..p });
             }
-            let condition = match spec.condition {
-                Condition::NoSlip => WallCondition::NoSlip,
-                Condition::FreeSlip => WallCondition::FreeSlip,
-            };
             let name = format!("wall {k}");
-            let mut wall = Wall::new(&name, group, solid, condition).moving(velocity);
+            let mut wall = Wall::new(&name, group, solid, spec.condition).moving(velocity);
             if spec.record_force {
                 forces.push((name, wall.record_forces()));
             }
@@ -673,13 +649,9 @@ impl Scene {
                 if let Some(h) = b.half_width {
                     threshold = threshold.within(h);
                 }
-                let role = match b.role {
-                    Role::Inflow => BufferRole::Inflow,
-                    Role::Outflow => BufferRole::Outflow,
-                };
                 let width = b.width.unwrap_or_else(|| default_buffer_width(prm));
                 let group = 1000 + k as u32;
-                OpenBoundary::new(&b.name, role, group, threshold, width)
+                OpenBoundary::new(&b.name, b.role, group, threshold, width)
                     .velocity(vector_mode(&b.velocity))
                     .pressure(scalar_mode(&b.pressure, prm))
             })

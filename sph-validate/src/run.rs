@@ -14,7 +14,7 @@ use sph_core::checkpoint::Checkpoint;
 use sph_core::interpolation::{interpolate, Sample};
 use sph_core::prelude::*;
 use sph_io::scene::BuiltScene;
-use sph_io::{write_atomic, Scene, SnapshotSeries};
+use sph_io::{read_checkpoint, write_atomic, write_checkpoint, Scene, SnapshotSeries};
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -181,15 +181,10 @@ impl Outputs {
         scene: &Scene,
         built: &BuiltScene,
         snapshots: Vec<(f64, String)>,
-        mut rows: Vec<Vec<Vec<f64>>>,
+        rows: Vec<Vec<Vec<f64>>>,
     ) -> Self {
-        let mut next_rows = || {
-            if rows.is_empty() {
-                Vec::new()
-            } else {
-                rows.remove(0)
-            }
-        };
+        let mut rows = rows.into_iter();
+        let mut next_rows = || rows.next().unwrap_or_default();
         let mut series = vec![Series {
             path: folder.join("counts.csv"),
             header: header(COUNT_HEADER),
@@ -310,15 +305,7 @@ fn save(path: &Path, sim: &Simulation<2>, outputs: &Outputs, next_snapshot: f64)
         series: outputs.rows(),
         next_snapshot,
     };
-    let bytes = serde_json::to_vec(&state).map_err(|e| e.to_string())?;
-    write_atomic(path, &bytes).map_err(|e| io_error(path, e))
-}
-
-fn load(path: &Path) -> Result<RunCheckpoint, String> {
-    let bytes = std::fs::read(path)
-        .map_err(|e| format!("no checkpoint to resume from at {}: {e}", path.display()))?;
-    serde_json::from_slice(&bytes)
-        .map_err(|e| format!("{} is not a checkpoint of a run: {e}", path.display()))
+    write_checkpoint(path, &state).map_err(|e| io_error(path, e))
 }
 
 /// Runs the scene in `scene_path` with its outputs under `out` (or, with
@@ -339,7 +326,7 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
     let mut outputs = Outputs::new(&folder, &scene, &built, Vec::new(), Vec::new());
     let mut next_snapshot = interval.unwrap_or(f64::INFINITY);
     if resume {
-        let saved = load(&checkpoint_path)?;
+        let saved: RunCheckpoint = read_checkpoint(&checkpoint_path)?;
         built
             .simulation
             .restore(saved.simulation)
