@@ -302,7 +302,11 @@ mod tests {
     #[test]
     fn every_file_keeps_its_provenance_header() {
         for f in FILES {
-            assert!(f.text.starts_with('#') || f.path.contains("trixiparticles"), "{}", f.path);
+            assert!(
+                f.text.starts_with('#') || f.path.contains("trixiparticles"),
+                "{}",
+                f.path
+            );
             assert!(f.text.len() > 300, "{} looks truncated", f.path);
         }
     }
@@ -327,15 +331,24 @@ mod tests {
     fn step_reattachment_lengths_are_the_documented_ones() {
         assert_eq!(step_reattachment(StepReynolds::Re389).xr_over_s, 8.00001);
         assert_eq!(step_reattachment(StepReynolds::Re100).xr_over_s, 2.85382);
-        assert_eq!(step_reattachment(StepReynolds::Re100).upper_separation_start_over_s, None);
+        assert_eq!(
+            step_reattachment(StepReynolds::Re100).upper_separation_start_over_s,
+            None
+        );
         let meshes = step_mesh_convergence();
-        assert_eq!(meshes.iter().map(|m| m.cells_per_step).collect::<Vec<_>>(), [20, 40]);
+        assert_eq!(
+            meshes.iter().map(|m| m.cells_per_step).collect::<Vec<_>>(),
+            [20, 40]
+        );
     }
 
     #[test]
     fn cylinder_statistics_and_histories_agree_in_kind() {
         let m2 = cylinder_statistics(CylinderMesh::M2);
-        assert_eq!((m2.drag_mean, m2.lift_amplitude, m2.strouhal), (1.49285, 0.79321, 0.20905));
+        assert_eq!(
+            (m2.drag_mean, m2.lift_amplitude, m2.strouhal),
+            (1.49285, 0.79321, 0.20905)
+        );
         assert!((m2.drag_pressure_mean + m2.drag_viscous_mean - m2.drag_mean).abs() < 1e-3);
         for mesh in [CylinderMesh::M1, CylinderMesh::M2] {
             let h = cylinder_history(mesh);
@@ -343,7 +356,10 @@ mod tests {
             let late: Vec<_> = h.iter().filter(|s| s.t_star > 100.0).collect();
             let max = late.iter().map(|s| s.lift).fold(f64::MIN, f64::max);
             let expected = cylinder_statistics(mesh).lift_amplitude;
-            assert!((max - expected).abs() < 0.02, "{mesh:?}: max C_L {max}, amplitude {expected}");
+            assert!(
+                (max - expected).abs() < 0.02,
+                "{mesh:?}: max C_L {max}, amplitude {expected}"
+            );
         }
     }
 
@@ -352,7 +368,10 @@ mod tests {
         let erturk = reattachment_table(ReattachmentSource::Erturk2008);
         assert_eq!(erturk.len(), 10);
         assert_eq!(erturk[0], (100.0, 2.922));
-        assert_eq!(reattachment_table(ReattachmentSource::VelivelliBryden2015).len(), 2);
+        assert_eq!(
+            reattachment_table(ReattachmentSource::VelivelliBryden2015).len(),
+            2
+        );
         let armaly = reattachment_table(ReattachmentSource::Armaly1983);
         assert_eq!(armaly.len(), 10);
         assert_eq!(armaly[3], (389.6823, 8.6118));
@@ -372,7 +391,10 @@ mod tests {
     fn copies_match_the_shared_reference_set() {
         let shared = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/reference-data");
         if !shared.exists() {
-            eprintln!("no {} beside the repository: nothing to compare", shared.display());
+            eprintln!(
+                "no {} beside the repository: nothing to compare",
+                shared.display()
+            );
             return;
         }
         for f in FILES {

@@ -276,6 +276,11 @@ impl<const D: usize> OpenBoundary<D> {
         &self.threshold
     }
 
+    /// The buffer width R along the normal.
+    pub fn width(&self) -> f64 {
+        self.width
+    }
+
     /// Whether `x` is in the buffer: 0 < s ≤ R, within the threshold's extent.
     pub fn contains(&self, x: &Point<D>) -> bool {
         let s = self.threshold.signed_distance(x);

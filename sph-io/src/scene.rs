@@ -446,6 +446,13 @@ impl Scene {
         Self::from_json(&text, &path.display().to_string())
     }
 
+    /// The scene at another resolution: particle spacing `dx`, everything
+    /// else as given (buffer widths left to their default follow Δx).
+    pub fn with_particle_spacing(mut self, dx: f64) -> Self {
+        self.parameters.particle_spacing = dx;
+        self
+    }
+
     /// Checks every field that can be checked without generating particles.
     pub fn validate(&self) -> Result<(), SceneError> {
         self.parameters.validate().map_err(|e| SceneError {
@@ -521,12 +528,18 @@ impl Scene {
     /// through the origin, walls to the kernel support inside the domain,
     /// the buffers claiming the fluid inside them. Refuses a scene whose
     /// regions hold no fluid and one whose buffers overlap.
+    ///
+    /// Decision: fluid regions may reach past an open boundary; what lies
+    /// beyond a buffer's far end (s > R + Δx/4, within the threshold's
+    /// extent) is not generated. The buffer width depends on Δx (the kernel
+    /// support rounded up to whole layers), so a scene whose fluid reaches
+    /// far enough builds at any resolution.
     pub fn build(&self) -> Result<BuiltScene, SceneError> {
         self.validate()?;
-        let mut particles = Particles::new();
-        self.fill_fluid(&mut particles)?;
-        let (walls, forces) = self.walls(&mut particles);
         let mut buffers = self.open_boundaries();
+        let mut particles = Particles::new();
+        self.fill_fluid(&mut particles, &buffers)?;
+        let (walls, forces) = self.walls(&mut particles);
         self.check_overlap(&particles, &buffers)?;
         let mut logs = Vec::new();
         for (b, spec) in buffers.iter_mut().zip(&self.open_boundaries) {
@@ -561,9 +574,14 @@ impl Scene {
     }
 
     /// The fluid of every region, on the lattice of spacing Δx through the
-    /// origin, inside the domain and outside every wall, with its initial
-    /// state (density from the pressure by the equation of state).
-    fn fill_fluid(&self, particles: &mut Particles<2>) -> Result<(), SceneError> {
+    /// origin, inside the domain, outside every wall and short of every
+    /// buffer's far end, with its initial state (density from the pressure by
+    /// the equation of state).
+    fn fill_fluid(
+        &self,
+        particles: &mut Particles<2>,
+        buffers: &[OpenBoundary<2>],
+    ) -> Result<(), SceneError> {
         let prm = &self.parameters;
         let dx = prm.particle_spacing;
         let eos = EquationOfState {
@@ -583,7 +601,14 @@ impl Scene {
                 region.shape.solid(),
                 std::boxed::Box::new(AxisBox::new(window.lower, window.upper)) as Solid<2>,
             ]);
-            let positions = fluid_particles(&shape, cut, &lattice);
+            let beyond = |x: &Point<2>| {
+                buffers.iter().any(|b| {
+                    let t = b.threshold();
+                    t.spans(x) && t.signed_distance(x) > b.width() + 0.25 * dx
+                })
+            };
+            let mut positions = fluid_particles(&shape, cut, &lattice);
+            positions.retain(|x| !beyond(x));
             if positions.is_empty() {
                 return Err(refuse(
                     format!("fluid[{k}].shape"),

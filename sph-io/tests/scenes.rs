@@ -50,6 +50,31 @@ fn open_channel_builds_and_runs(file: &str) {
     assert_eq!(sim.particles().count(ParticleKind::Fluid), 2048);
 }
 
+/// The fluid box reaches past both buffers and is cut at their far ends, so
+/// the same scene builds at half the resolution with buffers of its own
+/// width, four layers (R = κh = 4Δx at the default h).
+#[test]
+fn a_scene_builds_at_another_resolution() {
+    let scene = Scene::from_json(&repository_scene("open_channel_re10.json").to_string(), "re10").unwrap();
+    let built = scene
+        .with_particle_spacing(1.0 / 16.0)
+        .build()
+        .expect("the scene builds");
+    let p = built.simulation.particles();
+    assert_eq!(
+        p.count(ParticleKind::Fluid),
+        16 * 32,
+        "16 × 32 between the thresholds"
+    );
+    assert_eq!(p.count(ParticleKind::Inflow), 4 * 16);
+    assert_eq!(p.count(ParticleKind::Outflow), 4 * 16);
+    let beyond =
+        (0..p.len()).filter(|&i| p.kind[i] != ParticleKind::Wall && p.kind[i] != ParticleKind::Image);
+    assert!(beyond
+        .map(|i| p.position[i].x)
+        .all(|x| (-0.25 - 1e-9..=2.25 + 1e-9).contains(&x)));
+}
+
 #[test]
 fn an_unknown_field_is_named_with_its_place() {
     let mut scene = repository_scene("open_channel_re10.json");

@@ -6,7 +6,10 @@
 pub mod bench;
 pub mod cases;
 pub mod cfl;
+pub mod figures;
+pub mod metrics;
 pub mod progress;
 pub mod registry;
 pub mod report;
 pub mod run;
+pub mod snapshot;

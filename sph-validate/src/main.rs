@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use sph_core::params::IntegratorChoice;
 use sph_validate::registry::{self, Level};
 use sph_validate::report::{write_report, CaseResult};
-use sph_validate::{bench, cfl};
+use sph_validate::{bench, cfl, snapshot};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -143,10 +143,15 @@ fn run_all(filter: Option<&str>, level: Level, list: bool, out: &std::path::Path
     for case in cases {
         eprintln!("running {} ({level:?})", case.name());
         let outcome = case.run(level, &out.join(case.name())).map_err(|e| e.to_string());
+        let snapshot_change = match (&outcome, level) {
+            (Ok(o), Level::Quick) => snapshot::compare(case.name(), o).err(),
+            _ => None,
+        };
         let result = CaseResult {
             name: case.name().to_string(),
             description: case.description().to_string(),
             outcome,
+            snapshot_change,
         };
         print_result(&result);
         results.push(result);
@@ -199,14 +204,15 @@ fn print_result(r: &CaseResult) {
         Err(e) => println!("{}: FAILED to run: {e}", r.name),
         Ok(o) => {
             for c in &o.checks {
+                let verdict = match (c.gated, c.passed) {
+                    (false, _) => "(reported)".to_string(),
+                    (true, passed) => {
+                        format!("± {:.4} {}", c.tolerance, if passed { "pass" } else { "FAIL" })
+                    }
+                };
                 println!(
-                    "{}: {} = {:.4} (reference {:.4} ± {:.4}) {}",
-                    r.name,
-                    c.metric,
-                    c.value,
-                    c.reference,
-                    c.tolerance,
-                    if c.passed { "pass" } else { "FAIL" }
+                    "{}: {} = {:.4} (reference {:.4} {verdict})",
+                    r.name, c.metric, c.value, c.reference
                 );
             }
             println!(
@@ -214,5 +220,8 @@ fn print_result(r: &CaseResult) {
                 r.name, o.cost.particles, o.cost.steps, o.cost.wall_time_s, o.cost.particle_steps_per_second
             );
         }
+    }
+    if let Some(change) = &r.snapshot_change {
+        println!("{}: SNAPSHOT CHANGED: {change}", r.name);
     }
 }

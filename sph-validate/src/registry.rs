@@ -27,7 +27,10 @@ pub struct Check {
     pub tolerance: f64,
     /// Where the reference comes from.
     pub source: String,
-    /// Whether |value − reference| ≤ tolerance.
+    /// Whether the check decides the case (false: reported beside it, e.g.
+    /// the difference from the paper's own number).
+    pub gated: bool,
+    /// Whether |value − reference| ≤ tolerance (always true when not gated).
     pub passed: bool,
 }
 
@@ -40,7 +43,21 @@ impl Check {
             reference,
             tolerance,
             source: source.to_string(),
+            gated: true,
             passed: (value - reference).abs() <= tolerance,
+        }
+    }
+
+    /// A value reported beside `reference` without deciding the case.
+    pub fn reported(metric: &str, value: f64, reference: f64, source: &str) -> Self {
+        Self {
+            metric: metric.to_string(),
+            value,
+            reference,
+            tolerance: f64::NAN,
+            source: source.to_string(),
+            gated: false,
+            passed: true,
         }
     }
 }
@@ -99,11 +116,17 @@ pub trait Case: Sync {
     fn description(&self) -> &'static str;
     /// Runs the case at `level`, writing its files into `out`.
     fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn std::error::Error>>;
+    /// Builds the case's quick-level set-up and takes a few steps, so that a
+    /// broken case shows in `cargo test` without the gate.
+    fn smoke(&self) -> Result<(), Box<dyn std::error::Error>>;
 }
+
+/// Steps of a smoke run.
+pub const SMOKE_STEPS: usize = 5;
 
 /// Every registered case, in report order.
 pub fn all_cases() -> Vec<&'static dyn Case> {
-    vec![&cases::taylor_green::CASE]
+    vec![&cases::taylor_green::CASE, &cases::open_channel::RE10]
 }
 
 /// The cases whose name contains `filter` (all of them without a filter).

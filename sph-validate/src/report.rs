@@ -15,12 +15,15 @@ pub struct CaseResult {
     pub description: String,
     /// What it measured, or why it could not finish.
     pub outcome: Result<Outcome, String>,
+    /// At the quick level, what differs from the stored snapshot (None when
+    /// it matches or was not compared).
+    pub snapshot_change: Option<String>,
 }
 
 impl CaseResult {
-    /// Whether the case ran and every check passed.
+    /// Whether the case ran, every check passed and its snapshot holds.
     pub fn passed(&self) -> bool {
-        self.outcome.as_ref().is_ok_and(|o| o.passed())
+        self.outcome.as_ref().is_ok_and(|o| o.passed()) && self.snapshot_change.is_none()
     }
 }
 
@@ -45,6 +48,9 @@ fn markdown(level: Level, results: &[CaseResult]) -> String {
     let _ = writeln!(s, "{passed} of {} cases passed.\n", results.len());
     for r in results {
         let _ = writeln!(s, "## {}\n\n{}\n", r.name, r.description);
+        if let Some(change) = &r.snapshot_change {
+            let _ = writeln!(s, "**Snapshot changed:** {change}\n");
+        }
         match &r.outcome {
             Err(e) => {
                 let _ = writeln!(s, "**Failed to run:** {e}\n");
@@ -53,15 +59,20 @@ fn markdown(level: Level, results: &[CaseResult]) -> String {
                 let _ = writeln!(s, "| metric | value | reference | tolerance | source | pass |");
                 let _ = writeln!(s, "|---|---|---|---|---|---|");
                 for c in &o.checks {
+                    let (tolerance, pass) = match (c.gated, c.passed) {
+                        (false, _) => ("(reported)".to_string(), "–"),
+                        (true, passed) => (
+                            format!("± {:.4}", c.tolerance),
+                            if passed { "yes" } else { "**no**" },
+                        ),
+                    };
                     let _ = writeln!(
                         s,
-                        "| {} | {:.4} | {:.4} | ± {:.4} | {} | {} |",
+                        "| {} | {:.4} | {:.4} | {tolerance} | {} | {pass} |",
                         c.metric.replace('|', "\\|"),
                         c.value,
                         c.reference,
-                        c.tolerance,
                         c.source.replace('|', "\\|"),
-                        if c.passed { "yes" } else { "**no**" }
                     );
                 }
                 let c = &o.cost;

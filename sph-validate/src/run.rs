@@ -161,7 +161,9 @@ fn header(names: &[&str]) -> Vec<String> {
 }
 
 /// Samples of the flow at `points`, NaN where no particle is near.
-fn samples(sim: &Simulation<2>, points: &[Vector<2>]) -> Result<Vec<Sample<2>>, String> {
+/// The velocity and pressure of `sim`'s flow at `points`, by the Shepard
+/// interpolation of `sph_core::interpolation` with the run's own kernel.
+pub fn samples(sim: &Simulation<2>, points: &[Vector<2>]) -> Result<Vec<Sample<2>>, String> {
     let prm = sim.parameters();
     interpolate(
         sim.particles(),

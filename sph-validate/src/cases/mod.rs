@@ -1,3 +1,4 @@
 //! The validation and verification cases.
 
+pub mod open_channel;
 pub mod taylor_green;

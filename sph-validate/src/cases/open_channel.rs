@@ -1,0 +1,427 @@
+//! Case 1 of the paper (§4.1, DESIGN.md §5): viscous flow in an open channel
+//! of depth H = 1 and length L = 2H on a bed of slope s0 = 0.001, between an
+//! inflow whose u and p are imposed (Eq. 12) and an evolved outflow, with a
+//! free surface. The exact profile is Eq. 9, u(y) = g s0 (2Hy − y²)/(2ν).
+//!
+//! Metrics: the MSEP of Eq. 13 at x = H every t√(g/H) = 1 up to 100 (the
+//! paper's Figs. 5 and 6), the profiles at x = 0, H, 2H at the end (Fig. 4),
+//! the fluid particle count and mass over time.
+//!
+//! Decision (the sampling of Eq. 13): the paper evaluates the MSEP "at
+//! x = H with a resolution of 4Δx" at Δx = H/31.25. Here u is interpolated
+//! (Shepard, the run's kernel) at the centres of 8 equal bins of the depth,
+//! 4Δx apart at the paper's resolution, and the same 8 points at every
+//! resolution, so that the levels measure the same quantity. The profiles
+//! are sampled at 16 bin centres.
+
+use crate::figures::{line_chart, particle_snapshot, Axes, Series};
+use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
+use crate::progress::Progress;
+use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
+use plotters::prelude::SeriesLabelPosition;
+use reference_data::quoted;
+use sph_core::prelude::*;
+use sph_io::{write_atomic, Scene};
+use std::error::Error;
+use std::path::Path;
+use std::time::Instant;
+
+/// Depth H (m) of the scenes.
+const DEPTH: f64 = 1.0;
+/// Channel length L = 2H between the thresholds.
+const LENGTH: f64 = 2.0 * DEPTH;
+/// The run length in t√(g/H), the paper's.
+const END: f64 = 100.0;
+/// Points of the MSEP: 4Δx apart at the paper's resolution.
+const MSEP_POINTS: usize = 8;
+/// Points of each profile at the end.
+const PROFILE_POINTS: usize = 16;
+
+/// The open channel at one Reynolds number.
+pub struct OpenChannel {
+    name: &'static str,
+    description: &'static str,
+    /// The scene file's text (the repository's `scenes/`).
+    scene: &'static str,
+    /// The paper's MSEP at x = H (reported, not gated).
+    paper_msep: f64,
+    /// Tolerances at the quick and the paper level.
+    quick: Tolerances,
+    paper: Tolerances,
+}
+
+/// What a level must meet.
+#[derive(Debug, Clone, Copy)]
+struct Tolerances {
+    /// Particles across the depth.
+    across: usize,
+    /// Largest MSEP at x = H over the run (a fraction: 0.0015 is 0.15 %).
+    msep: f64,
+    /// Largest relative L2 of a profile at the end, in units of u(H).
+    profile: f64,
+}
+
+/// The largest relative change of the fluid count and mass over the run:
+/// 1 %, the bookkeeping of the open-boundary issue (the level sinks by less
+/// than 0.2 % of H with the walls keeping their volume).
+const COUNT_TOLERANCE: f64 = 0.01;
+
+/// Re = 10. Both levels run the paper's resolution, 32 across (Δx = H/32,
+/// the paper's H/31.25 rounded to whole rows), to t√(g/H) = 100: 3008
+/// particles, 16 000 steps, about 70 s on 2 cores. Coarser is not
+/// cheaper-but-looser here, it fails: measured at 16 across a particle
+/// enters the bed at t√(g/H) = 95.5; at 24 across the MSEP reaches 2.05 %
+/// (t√(g/H) = 97) and is 0.107 % at t = 0, where the bed is within the
+/// kernel of the lowest sampling point (interpolation bias).
+/// Measured at 32 across: max MSEP 0.272 % (t√(g/H) = 30; spikes of one
+/// sample, mean 0.05 %), profiles 0.51 / 1.12 / 1.63 % of u(H) at x = 0, H,
+/// 2H, fluid count within 0.39 %. The quick tolerance, 0.4 %, is 1.5× the
+/// measured worst so that a regression shows; the paper level keeps the
+/// issue's 0.15 % (the paper reports about 0.1 %), which this solver does
+/// not yet meet.
+pub static RE10: OpenChannel = OpenChannel {
+    name: "open-channel-re10",
+    description: "Open-channel flow, Re = 10 (§4.1): MSEP at x = H over time, profiles at x = 0, H, 2H \
+                  against Eq. 9",
+    scene: include_str!("../../../scenes/open_channel_re10.json"),
+    paper_msep: quoted::PAPER_OPEN_CHANNEL_MSEP_RE10,
+    quick: Tolerances {
+        across: 32,
+        msep: 0.004,
+        profile: 0.05,
+    },
+    paper: Tolerances {
+        across: 32,
+        msep: 0.0015,
+        profile: 0.05,
+    },
+};
+
+/// The flow of a scene: its viscosity and body force give the exact profile.
+struct Flow {
+    /// Kinematic viscosity ν = μ/ρ0.
+    nu: f64,
+    /// g s0, the body force along the bed.
+    drive: f64,
+    /// √(H/g), the time unit.
+    time_unit: f64,
+}
+
+impl Flow {
+    fn of(parameters: &Parameters<2>) -> Self {
+        let g = -parameters.body_force.y;
+        Self {
+            nu: parameters.dynamic_viscosity / parameters.reference_density,
+            drive: parameters.body_force.x,
+            time_unit: (DEPTH / g).sqrt(),
+        }
+    }
+
+    /// Eq. 9.
+    fn velocity(&self, y: f64) -> f64 {
+        self.drive * (2.0 * DEPTH * y - y * y) / (2.0 * self.nu)
+    }
+
+    /// Eq. 13 at the points `ys` with the measured `u` (a fraction).
+    fn msep(&self, ys: &[f64], u: &[f64]) -> f64 {
+        let sum: f64 = ys
+            .iter()
+            .zip(u)
+            .map(|(&y, &u)| ((self.velocity(y) - u) / self.velocity(y)).powi(2))
+            .sum();
+        sum / ys.len() as f64
+    }
+}
+
+/// One sample of the run's history.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct HistoryRow {
+    /// t√(g/H).
+    t: f64,
+    /// MSEP at x = H (fraction).
+    msep: f64,
+    /// Fluid particles.
+    fluid: usize,
+    /// Fluid mass (kg/m).
+    fluid_mass: f64,
+}
+
+impl OpenChannel {
+    fn tolerances(&self, level: Level) -> Tolerances {
+        match level {
+            Level::Quick => self.quick,
+            Level::Paper => self.paper,
+        }
+    }
+
+    /// The case's scene at `across` particles over the depth, run to
+    /// t√(g/H) = `end` (exposed for the smoke test).
+    pub fn scene(&self, across: usize, end: f64) -> Result<Scene, Box<dyn Error>> {
+        let mut scene = Scene::from_json(self.scene, self.name)?.with_particle_spacing(DEPTH / across as f64);
+        scene.run.end_time = end * Flow::of(&scene.parameters).time_unit;
+        Ok(scene)
+    }
+
+    fn history_row(
+        &self,
+        sim: &Simulation<2>,
+        flow: &Flow,
+        points: &[Vector<2>],
+    ) -> Result<HistoryRow, String> {
+        let ys: Vec<f64> = points.iter().map(|p| p.y).collect();
+        let u = streamwise_velocity(sim, points)?;
+        Ok(HistoryRow {
+            t: sim.time() / flow.time_unit,
+            msep: flow.msep(&ys, &u),
+            fluid: sim.particles().count(ParticleKind::Fluid),
+            fluid_mass: fluid_mass(sim.particles()),
+        })
+    }
+}
+
+impl Case for OpenChannel {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn description(&self) -> &'static str {
+        self.description
+    }
+
+    fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn Error>> {
+        let tol = self.tolerances(level);
+        let scene = self.scene(tol.across, END)?;
+        let flow = Flow::of(&scene.parameters);
+        let mut sim = scene.build()?.simulation;
+        let msep_points = vertical_line(DEPTH, 0.0, DEPTH, MSEP_POINTS);
+        let mut history = vec![self.history_row(&sim, &flow, &msep_points)?];
+        let mut progress = Progress::new(&format!("{} {}×", self.name, tol.across));
+        let particles = sim.particles().len();
+        let start = Instant::now();
+        let mut next = 1.0;
+        while next <= END + 1e-9 {
+            sim.step()?;
+            if sim.time() >= next * flow.time_unit * (1.0 - 1e-12) {
+                history.push(self.history_row(&sim, &flow, &msep_points)?);
+                next += 1.0;
+            }
+            progress.update(
+                sim.step_count(),
+                sim.time(),
+                scene.run.end_time,
+                sim.particles().len(),
+            );
+        }
+        progress.finish();
+        let cost = Cost::new(particles, sim.step_count(), start.elapsed().as_secs_f64());
+        std::fs::create_dir_all(out)?;
+        write_history(out, &history)?;
+        let profiles = self.profiles(&sim, &flow, out)?;
+        let figures = self.figures(out, &sim, &flow, &history, &profiles)?;
+        Ok(Outcome {
+            checks: self.checks(tol, &history, &profiles, &flow),
+            cost,
+            figures,
+        })
+    }
+
+    fn smoke(&self) -> Result<(), Box<dyn Error>> {
+        let mut sim = self.scene(self.quick.across, END)?.build()?.simulation;
+        for _ in 0..SMOKE_STEPS {
+            sim.step()?;
+        }
+        Ok(())
+    }
+}
+
+/// A profile at one station: (y, u_SPH, u_exact).
+type Profile = (f64, Vec<(f64, f64, f64)>);
+
+impl OpenChannel {
+    /// The profiles at x = 0, H, 2H, written to `profiles.csv`.
+    fn profiles(&self, sim: &Simulation<2>, flow: &Flow, out: &Path) -> Result<Vec<Profile>, Box<dyn Error>> {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(["x_over_H", "y_over_H", "u_sph", "u_exact"])?;
+        let mut profiles = Vec::new();
+        for station in [0.0, DEPTH, LENGTH] {
+            let points = vertical_line(station, 0.0, DEPTH, PROFILE_POINTS);
+            let u = streamwise_velocity(sim, &points)?;
+            let rows: Vec<_> = points
+                .iter()
+                .zip(u)
+                .map(|(p, u)| (p.y, u, flow.velocity(p.y)))
+                .collect();
+            for r in &rows {
+                csv.serialize((station / DEPTH, r.0 / DEPTH, r.1, r.2))?;
+            }
+            profiles.push((station, rows));
+        }
+        write_atomic(&out.join("profiles.csv"), &csv.into_inner()?)?;
+        Ok(profiles)
+    }
+
+    fn checks(
+        &self,
+        tol: Tolerances,
+        history: &[HistoryRow],
+        profiles: &[Profile],
+        flow: &Flow,
+    ) -> Vec<Check> {
+        let sampled = &history[1..];
+        let worst = sampled.iter().map(|r| r.msep).fold(0.0, f64::max);
+        let mean = sampled.iter().map(|r| r.msep).sum::<f64>() / sampled.len() as f64;
+        let (n0, m0) = (history[0].fluid as f64, history[0].fluid_mass);
+        let count = history
+            .iter()
+            .map(|r| relative_change(r.fluid as f64, n0))
+            .fold(0.0, f64::max);
+        let mass = history
+            .iter()
+            .map(|r| relative_change(r.fluid_mass, m0))
+            .fold(0.0, f64::max);
+        let u_max = flow.velocity(DEPTH);
+        let mut checks = vec![Check::new(
+            &format!(
+                "max MSEP at x = H, t√(g/H) ≤ {END}, {} across (fraction)",
+                tol.across
+            ),
+            worst,
+            0.0,
+            tol.msep,
+            "analytic, Eq. 9",
+        )];
+        for (station, rows) in profiles {
+            let (u, exact): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r.1, r.2)).unzip();
+            checks.push(Check::new(
+                &format!(
+                    "profile at x = {:.0}H, t√(g/H) = {END}: relative L2 / u(H)",
+                    station / DEPTH
+                ),
+                relative_l2(&u, &exact, u_max),
+                0.0,
+                tol.profile,
+                "analytic, Eq. 9",
+            ));
+        }
+        checks.extend([
+            Check::new(
+                "max |N_fluid/N_fluid(0) − 1|",
+                count,
+                0.0,
+                COUNT_TOLERANCE,
+                "particle bookkeeping",
+            ),
+            Check::new(
+                "max |M_fluid/M_fluid(0) − 1|",
+                mass,
+                0.0,
+                COUNT_TOLERANCE,
+                "mass bookkeeping",
+            ),
+            Check::reported(
+                "mean MSEP at x = H (fraction)",
+                mean,
+                self.paper_msep,
+                "the paper's max MSEP",
+            ),
+            Check::reported(
+                "max MSEP at x = H (fraction)",
+                worst,
+                self.paper_msep,
+                "the paper (Δx = H/31.25)",
+            ),
+        ]);
+        checks
+    }
+
+    fn figures(
+        &self,
+        out: &Path,
+        sim: &Simulation<2>,
+        flow: &Flow,
+        history: &[HistoryRow],
+        profiles: &[Profile],
+    ) -> Result<Vec<String>, Box<dyn Error>> {
+        let t = |f: fn(&HistoryRow) -> f64| history.iter().map(|r| (r.t, f(r))).collect::<Vec<_>>();
+        line_chart(
+            &out.join("msep.png"),
+            Axes {
+                title: &format!("{}: MSEP at x = H (Eq. 13)", self.name),
+                x: "t √(g/H)",
+                y: "MSEP (%)",
+                legend: SeriesLabelPosition::UpperRight,
+            },
+            &[
+                Series::line("this solver", t(|r| 100.0 * r.msep)[1..].to_vec()),
+                Series::line(
+                    "the paper's maximum",
+                    vec![(0.0, 100.0 * self.paper_msep), (END, 100.0 * self.paper_msep)],
+                ),
+            ],
+        )?;
+        let mut series = Vec::new();
+        for (station, rows) in profiles {
+            let label = format!("x = {:.0}H", station / DEPTH);
+            series.push(Series::line(&label, rows.iter().map(|r| (r.1, r.0)).collect()));
+        }
+        let exact = (0..=40)
+            .map(|k| k as f64 / 40.0 * DEPTH)
+            .map(|y| (flow.velocity(y), y))
+            .collect();
+        series.push(Series::points("Eq. 9", exact));
+        line_chart(
+            &out.join("profiles.png"),
+            Axes {
+                title: &format!("{}: u(y) at t √(g/H) = {END}", self.name),
+                x: "u (m/s)",
+                y: "y (m)",
+                legend: SeriesLabelPosition::UpperLeft,
+            },
+            &series,
+        )?;
+        line_chart(
+            &out.join("count.png"),
+            Axes {
+                title: &format!("{}: fluid particles", self.name),
+                x: "t √(g/H)",
+                y: "N_fluid",
+                legend: SeriesLabelPosition::LowerRight,
+            },
+            &[Series::line("fluid particles", t(|r| r.fluid as f64))],
+        )?;
+        let p = sim.particles();
+        let shown: Vec<usize> = (0..p.len())
+            .filter(|&i| {
+                matches!(
+                    p.kind[i],
+                    ParticleKind::Fluid | ParticleKind::Inflow | ParticleKind::Outflow
+                )
+            })
+            .collect();
+        let positions: Vec<_> = shown
+            .iter()
+            .map(|&i| (p.position[i].x, p.position[i].y))
+            .collect();
+        let speed: Vec<_> = shown.iter().map(|&i| p.velocity[i].norm()).collect();
+        particle_snapshot(
+            &out.join("snapshot.png"),
+            &format!("{}: particles at t √(g/H) = {END}", self.name),
+            &positions,
+            &speed,
+            "|u| (m/s)",
+            (0.0, flow.velocity(DEPTH)),
+        )?;
+        Ok(["msep.png", "profiles.png", "count.png", "snapshot.png"]
+            .map(String::from)
+            .to_vec())
+    }
+}
+
+fn write_history(out: &Path, history: &[HistoryRow]) -> Result<(), Box<dyn Error>> {
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    for row in history {
+        csv.serialize(row)?;
+    }
+    write_atomic(&out.join("history.csv"), &csv.into_inner()?)?;
+    Ok(())
+}
