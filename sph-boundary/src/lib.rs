@@ -8,5 +8,7 @@
 pub mod open;
 pub mod walls;
 
-pub use open::{BufferLog, BufferRole, BufferSample, BufferTotals, OpenBoundary, Prescription, Threshold};
+pub use open::{
+    BufferLog, BufferRole, BufferSample, BufferTotals, NonReflecting, OpenBoundary, Prescription, Threshold,
+};
 pub use walls::{wall_particles, ForceHistory, ForceSample, Wall, WallCondition};

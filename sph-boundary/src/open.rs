@@ -80,6 +80,50 @@ impl<const D: usize, T> Prescription<D, T> {
     }
 }
 
+/// A non-reflecting (characteristic) pressure level for a buffer: the plane
+/// acoustic waves that reach it leave the domain instead of bouncing back,
+/// and the slow flow sees the far-field pressure p∞.
+///
+/// Before every step the buffer's pressure level is set to
+/// p_b = p∞ + ρ0 c0 (ū_n − ũ_n), with ū_n the mean of u·n over the fluid
+/// within R upstream of the threshold (the plane part of the flow arriving
+/// at it) and ũ_n that mean relaxed over `relaxation_time` τ,
+/// dũ_n/dt = (ū_n − ũ_n)/τ (ũ_n = ū_n at the start). An outgoing plane wave
+/// carries p' = ρ0 c0 u'; imposing that relation cancels the incoming
+/// characteristic p' − ρ0 c0 u', the first-order non-reflecting condition
+/// of Thompson (1987) and Giles (1990) in its linear acoustic form.
+///
+/// Decisions:
+/// - The cross-section mean, not each particle's own velocity: the wake of
+///   a body crosses the outflow with vortical fluctuations u' ~ 0.3U that
+///   carry no pressure; ρ0 c0 u' per particle would make them pressure
+///   spikes 2c0/(0.3U) times their dynamic pressure. What the mean keeps is
+///   the channel's plane acoustic mode, which is what reflects between a
+///   prescribed inflow and an outflow.
+/// - The fluid upstream of the threshold, not the buffer: the buffer's
+///   particles get their pressure level from here, so their own velocity
+///   lags a wave that has reached the threshold.
+/// - The level, not each particle's pressure: every buffer particle's
+///   evolved pressure is shifted by the same amount so that their mean is
+///   p_b. Held at one value, the buffer's particles do not compress as they
+///   approach a wall, the wall does not push them back, and they enter it:
+///   the cylinder channel's outflow particles drifted at v = −0.26U into
+///   the free-slip walls at the far end and stopped every run by tU/D ≈ 9,
+///   with the level held by this condition or prescribed (p = p_b).
+///
+/// Measured on the cylinder channel (D/Δx = 10, c0 = 20U, inflow ramped
+/// over D/U): with an evolved outflow, or p = 0 prescribed, the plane mode
+/// excited by the ramp drains 3 % of the fluid through an outflow running at
+/// 1.2U and the run stops on a density 10.8 % off by tU/D = 3.5.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NonReflecting {
+    /// The far-field pressure p_∞ (Pa).
+    pub pressure: f64,
+    /// The relaxation time τ of the mean normal velocity (s).
+    pub relaxation_time: f64,
+}
+
 /// The threshold between the fluid and a buffer: a line (2D) or plane (3D).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Threshold<const D: usize> {
@@ -202,6 +246,11 @@ pub struct OpenBoundary<const D: usize> {
     width: f64,
     velocity: Prescription<D, Vector<D>>,
     pressure: Prescription<D, f64>,
+    /// The characteristic pressure, when the buffer has one (replaces
+    /// `pressure`).
+    non_reflecting: Option<NonReflecting>,
+    /// ũ_n, the relaxed mean normal velocity of the non-reflecting pressure.
+    relaxed_velocity: Option<f64>,
     /// (velocity, pressure) of each frozen particle, by id.
     frozen: BTreeMap<u64, (Vector<D>, f64)>,
     /// Slots of the buffer's particles at the current rate evaluation.
@@ -234,6 +283,8 @@ impl<const D: usize> OpenBoundary<D> {
             width,
             velocity: Prescription::Evolved,
             pressure: Prescription::Evolved,
+            non_reflecting: None,
+            relaxed_velocity: None,
             frozen: BTreeMap::new(),
             slots: Vec::new(),
             images: BTreeMap::new(),
@@ -256,6 +307,19 @@ impl<const D: usize> OpenBoundary<D> {
     /// the equation of state).
     pub fn pressure(mut self, prescription: Prescription<D, f64>) -> Self {
         self.pressure = prescription;
+        self
+    }
+
+    /// Gives the buffer the non-reflecting pressure of [`NonReflecting`]
+    /// (in place of [`OpenBoundary::pressure`]).
+    pub fn non_reflecting(mut self, condition: NonReflecting) -> Self {
+        assert!(
+            condition.relaxation_time > 0.0,
+            "the relaxation time must be positive, got {}",
+            condition.relaxation_time
+        );
+        self.non_reflecting = Some(condition);
+        self.pressure = Prescription::Evolved;
         self
     }
 
@@ -440,6 +504,56 @@ impl<const D: usize> OpenBoundary<D> {
                 particles.density[i] = ctx.eos.density(p);
             }
         }
+        if let Some(condition) = self.non_reflecting {
+            self.impose_non_reflecting(particles, ctx, condition);
+        }
+    }
+
+    /// The pressure of [`NonReflecting`] on every buffer particle, from the
+    /// mean u·n of the fluid within R upstream of the threshold (where the
+    /// waves arrive from; the buffer's own particles, whose pressure is
+    /// held, feel no gradient to move with a wave).
+    fn impose_non_reflecting(
+        &mut self,
+        particles: &mut Particles<D>,
+        ctx: &HookContext<D>,
+        c: NonReflecting,
+    ) {
+        let n = self.threshold.normal;
+        let (mut sum, mut count) = (0.0, 0usize);
+        for i in 0..particles.len() {
+            let x = particles.position[i];
+            let s = self.threshold.signed_distance(&x);
+            if particles.kind[i] == ParticleKind::Fluid
+                && s > -self.width
+                && s <= 0.0
+                && self.threshold.spans(&x)
+            {
+                sum += particles.velocity[i].dot(&n);
+                count += 1;
+            }
+        }
+        if count == 0 {
+            return;
+        }
+        let mean = sum / count as f64;
+        let relaxed = match self.relaxed_velocity {
+            None => mean,
+            Some(u) => u + (mean - u) * (ctx.dt / c.relaxation_time).min(1.0),
+        };
+        self.relaxed_velocity = Some(relaxed);
+        let prm = ctx.parameters;
+        let target = c.pressure + prm.reference_density * prm.sound_speed * (mean - relaxed);
+        if self.slots.is_empty() {
+            return;
+        }
+        let current =
+            self.slots.iter().map(|&i| particles.pressure[i]).sum::<f64>() / self.slots.len() as f64;
+        for &i in &self.slots {
+            let p = particles.pressure[i] + target - current;
+            particles.pressure[i] = p;
+            particles.density[i] = ctx.eos.density(p);
+        }
     }
 
     /// A buffer narrower than the kernel support R = κh leaves the first fluid
@@ -574,6 +688,8 @@ struct OpenState<const D: usize> {
     images: BTreeMap<u64, u64>,
     totals: BufferTotals,
     started: bool,
+    #[serde(default)]
+    relaxed_velocity: Option<f64>,
 }
 
 impl<const D: usize> Boundary<D> for OpenBoundary<D> {
@@ -587,6 +703,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             images: self.images.clone(),
             totals: self.totals,
             started: self.started,
+            relaxed_velocity: self.relaxed_velocity,
         };
         serde_json::to_value(state).expect("an open boundary's state serializes")
     }
@@ -601,6 +718,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         self.images = state.images;
         self.totals = state.totals;
         self.started = state.started;
+        self.relaxed_velocity = state.relaxed_velocity;
         Ok(())
     }
 

@@ -12,8 +12,8 @@
 
 use serde::{Deserialize, Serialize};
 use sph_boundary::{
-    wall_particles, BufferLog, BufferRole, ForceHistory, OpenBoundary, Prescription, Threshold, Wall,
-    WallCondition,
+    wall_particles, BufferLog, BufferRole, ForceHistory, NonReflecting, OpenBoundary, Prescription,
+    Threshold, Wall, WallCondition,
 };
 use sph_core::prelude::*;
 use sph_geometry::{
@@ -262,6 +262,9 @@ pub enum Mode<F> {
     AtStart(F),
     /// Each particle keeps its value from when it entered (Federico et al. 2012).
     Frozen,
+    /// The pressure only: the non-reflecting (characteristic) pressure of
+    /// sph_boundary's [`NonReflecting`], `{"pressure": p∞, "relaxation_time": τ}`.
+    NonReflecting(NonReflecting),
 }
 
 /// An inflow or outflow buffer.
@@ -520,6 +523,22 @@ impl Scene {
                     return Err(refuse(at("half_width"), h, "must be positive"));
                 }
             }
+            if matches!(b.velocity, Mode::NonReflecting(_)) {
+                return Err(refuse(
+                    at("velocity"),
+                    "non_reflecting",
+                    "non_reflecting sets the pressure only; the velocity is evolved, prescribed, at_start or frozen",
+                ));
+            }
+            if let Mode::NonReflecting(c) = b.pressure {
+                if !positive(c.relaxation_time) || !c.pressure.is_finite() {
+                    return Err(refuse(
+                        at("pressure.non_reflecting"),
+                        c,
+                        "relaxation_time must be finite and > 0, pressure finite",
+                    ));
+                }
+            }
         }
         Ok(())
     }
@@ -676,9 +695,13 @@ impl Scene {
                 }
                 let width = b.width.unwrap_or_else(|| default_buffer_width(prm));
                 let group = 1000 + k as u32;
-                OpenBoundary::new(&b.name, b.role, group, threshold, width)
+                let buffer = OpenBoundary::new(&b.name, b.role, group, threshold, width)
                     .velocity(vector_mode(&b.velocity))
-                    .pressure(scalar_mode(&b.pressure, prm))
+                    .pressure(scalar_mode(&b.pressure, prm));
+                match b.pressure {
+                    Mode::NonReflecting(condition) => buffer.non_reflecting(condition),
+                    _ => buffer,
+                }
             })
             .collect()
     }
@@ -729,6 +752,7 @@ fn vector_mode(mode: &Mode<VectorField>) -> Prescription<2, Vector<2>> {
             let f = f.clone();
             Prescription::AtStart(std::boxed::Box::new(move |x, t| f.at(x, t)))
         }
+        Mode::NonReflecting(_) => unreachable!("validate() refuses a non-reflecting velocity"),
     }
 }
 
@@ -738,5 +762,6 @@ fn scalar_mode(mode: &Mode<ScalarField>, prm: &Parameters<2>) -> Prescription<2,
         Mode::Frozen => Prescription::Frozen,
         Mode::Prescribed(f) => Prescription::Prescribed(std::boxed::Box::new(f.function(prm))),
         Mode::AtStart(f) => Prescription::AtStart(std::boxed::Box::new(f.function(prm))),
+        Mode::NonReflecting(_) => Prescription::Evolved,
     }
 }

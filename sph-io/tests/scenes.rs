@@ -190,3 +190,20 @@ fn the_cylinder_scene_builds_the_paper_case_and_runs() {
         sim.step().expect("the cylinder runs");
     }
 }
+
+#[test]
+fn a_non_reflecting_velocity_is_refused() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["open_boundaries"][1]["velocity"] =
+        json!({ "non_reflecting": { "pressure": 0.0, "relaxation_time": 1.0 } });
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1].velocity", "{e}");
+    assert!(e.allowed.contains("pressure only"), "{e}");
+    scene["open_boundaries"][1]["velocity"] = json!("evolved");
+    scene["open_boundaries"][1]["pressure"] =
+        json!({ "non_reflecting": { "pressure": 0.0, "relaxation_time": 0.0 } });
+    assert_eq!(
+        refused(&scene).field,
+        "open_boundaries[1].pressure.non_reflecting"
+    );
+}

@@ -39,6 +39,105 @@ pub fn relative_change(now: f64, start: f64) -> f64 {
     (now / start - 1.0).abs()
 }
 
+/// The periodic state of a shedding body from its force coefficients.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shedding {
+    /// Mean C_D over whole lift periods.
+    pub drag_mean: f64,
+    /// (max C_L − min C_L)/2 over the same periods.
+    pub lift_amplitude: f64,
+    /// Lift periods per unit time (Hz); St = f D/U.
+    pub frequency: f64,
+    /// Whole periods in the window.
+    pub periods: usize,
+    /// The window: the first and last upward crossing of C_L.
+    pub window: (f64, f64),
+}
+
+/// The running mean of `values` (sampled at increasing `times`) over a
+/// centred window of width `width`, in O(n).
+pub fn running_mean(times: &[f64], values: &[f64], width: f64) -> Vec<f64> {
+    let (mut lo, mut hi, mut sum) = (0usize, 0usize, 0.0);
+    let mut out = Vec::with_capacity(values.len());
+    for (k, &t) in times.iter().enumerate() {
+        while hi < times.len() && times[hi] <= t + 0.5 * width {
+            sum += values[hi];
+            hi += 1;
+        }
+        while times[lo] < t - 0.5 * width {
+            sum -= values[lo];
+            lo += 1;
+        }
+        debug_assert!(lo <= k && k < hi);
+        out.push(sum / (hi - lo) as f64);
+    }
+    out
+}
+
+/// The shedding statistics of C_D(t), C_L(t) for t ≥ `from`, the grid
+/// reference's definitions (whole periods between upward zero crossings of
+/// C_L; mean C_D; (max − min)/2 of C_L).
+///
+/// Decision: the SPH forces carry acoustic and particle noise; both series
+/// are first smoothed by a running mean over `smoothing` (a twentieth of a
+/// period attenuates the shedding harmonic by 0.4 %), and an upward crossing
+/// counts only after C_L went below −30 % of its largest |C_L| in the
+/// window (hysteresis), so that noise about zero adds no period. Needs two
+/// whole periods.
+pub fn shedding(
+    times: &[f64],
+    drag: &[f64],
+    lift: &[f64],
+    from: f64,
+    smoothing: f64,
+) -> Result<Shedding, String> {
+    let cd = running_mean(times, drag, smoothing);
+    let cl = running_mean(times, lift, smoothing);
+    let start = times.partition_point(|&t| t < from);
+    let (t, cd, cl) = (&times[start..], &cd[start..], &cl[start..]);
+    let threshold = -0.3 * cl.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut crossings = Vec::new();
+    let mut armed = false;
+    for k in 1..t.len() {
+        armed |= cl[k - 1] < threshold;
+        if armed && cl[k - 1] < 0.0 && cl[k] >= 0.0 {
+            crossings.push(t[k - 1] + (t[k] - t[k - 1]) * (-cl[k - 1]) / (cl[k] - cl[k - 1]));
+            armed = false;
+        }
+    }
+    if crossings.len() < 3 {
+        return Err(format!(
+            "no periodic shedding after t = {from}: {} upward crossings of C_L (max |C_L| = {:.3}); \
+             need 3 for two whole periods",
+            crossings.len(),
+            -threshold / 0.3
+        ));
+    }
+    let window = (crossings[0], *crossings.last().expect("three crossings"));
+    let inside: Vec<usize> = (0..t.len())
+        .filter(|&k| t[k] >= window.0 && t[k] <= window.1)
+        .collect();
+    let mut weighted = (0.0, 0.0);
+    for pair in inside.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        weighted.0 += 0.5 * (cd[a] + cd[b]) * (t[b] - t[a]);
+        weighted.1 += t[b] - t[a];
+    }
+    let (lo, hi) = inside
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| {
+            (lo.min(cl[k]), hi.max(cl[k]))
+        });
+    let periods = crossings.len() - 1;
+    Ok(Shedding {
+        drag_mean: weighted.0 / weighted.1,
+        lift_amplitude: 0.5 * (hi - lo),
+        frequency: periods as f64 / (window.1 - window.0),
+        periods,
+        window,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -49,6 +148,35 @@ mod tests {
         let ys: Vec<f64> = line.iter().map(|p| p.y).collect();
         assert_eq!(ys, [0.125, 0.375, 0.625, 0.875]);
         assert!(line.iter().all(|p| p.x == 2.0));
+    }
+
+    #[test]
+    fn shedding_of_a_noisy_sinusoid_recovers_its_statistics() {
+        let f = 0.2;
+        let times: Vec<f64> = (0..20_000).map(|k| k as f64 * 0.005).collect();
+        // Deterministic noise at a high frequency, as acoustic noise would be.
+        let noise = |t: f64| 0.2 * (2.0 * std::f64::consts::PI * 7.3 * t).sin();
+        let lift: Vec<f64> = times
+            .iter()
+            .map(|&t| 0.8 * (2.0 * std::f64::consts::PI * f * t).sin() + noise(t))
+            .collect();
+        let drag: Vec<f64> = times
+            .iter()
+            .map(|&t| 1.5 + 0.05 * (4.0 * std::f64::consts::PI * f * t).cos() + noise(t))
+            .collect();
+        let s = shedding(&times, &drag, &lift, 20.0, 0.25).unwrap();
+        assert!((s.frequency / f - 1.0).abs() < 1e-3, "{s:?}");
+        assert!((s.drag_mean - 1.5).abs() < 2e-3, "{s:?}");
+        assert!((s.lift_amplitude - 0.8).abs() < 0.02, "{s:?}");
+        assert_eq!(s.periods, 14, "upward crossings at t = 25, 30, …, 95");
+    }
+
+    #[test]
+    fn no_shedding_is_an_error() {
+        let times: Vec<f64> = (0..1000).map(|k| k as f64 * 0.01).collect();
+        let steady = vec![0.0; 1000];
+        let e = shedding(&times, &steady, &steady, 0.0, 0.1).unwrap_err();
+        assert!(e.contains("no periodic shedding"), "{e}");
     }
 
     #[test]

@@ -1,0 +1,256 @@
+//! Case 2 of the paper (§4.2, DESIGN.md §5): flow past a circular cylinder
+//! at Re = UD/ν = 200 in the confined channel [0, 15D] × [0, 8D] with
+//! free-slip walls, the inflow ramped to U over D/U, the outflow open.
+//!
+//! Metrics: C_D(t) and C_L(t) = 2F/(ρU²D) (pressure and viscous force on
+//! the cylinder, Marrone et al. 2013), and over the periodic state the mean
+//! C_D, the C_L amplitude and the Strouhal number, against the grid
+//! solution (OpenFOAM, mesh M2; reference-data). The grid run's shedding
+//! was triggered by a spin pulse, so only the periodic state is compared.
+//!
+//! Not yet in the registry (`registry::all_cases`): the channel does not
+//! yet run to the periodic state at the quick level (see the doc of
+//! `sph_boundary::NonReflecting` for what stopped it and what was changed).
+
+use crate::figures::{line_chart, particle_snapshot, Axes, Series};
+use crate::metrics::shedding;
+use crate::progress::Progress;
+use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
+use plotters::prelude::SeriesLabelPosition;
+use reference_data::{cylinder_history, cylinder_statistics, quoted, CylinderMesh};
+use sph_core::prelude::*;
+use sph_io::{write_atomic, Scene};
+use std::error::Error;
+use std::path::Path;
+use std::time::Instant;
+
+/// Cylinder diameter D (m) of the scene.
+const DIAMETER: f64 = 0.1;
+/// Inflow speed U (m/s) of the scene.
+const SPEED: f64 = 1.0;
+
+/// What a level runs and must meet.
+#[derive(Debug, Clone, Copy)]
+struct Settings {
+    /// D/Δx.
+    across: usize,
+    /// End of the run, t U/D.
+    end: f64,
+    /// Start of the statistics window, t U/D.
+    window_start: f64,
+    /// Relative tolerances on mean C_D, C_L amplitude and St.
+    drag: f64,
+    lift: f64,
+    strouhal: f64,
+}
+
+/// The cylinder case.
+pub struct Cylinder;
+
+/// The instance in the registry.
+pub static CASE: Cylinder = Cylinder;
+
+const QUICK: Settings = Settings {
+    across: 10,
+    end: 40.0,
+    window_start: 20.0,
+    drag: 0.15,
+    lift: 0.3,
+    strouhal: 0.1,
+};
+
+/// The tolerances at the paper's resolution.
+const PAPER: Settings = Settings {
+    across: 40,
+    end: 60.0,
+    window_start: 30.0,
+    drag: 0.05,
+    lift: 0.10,
+    strouhal: 0.05,
+};
+
+impl Cylinder {
+    /// The scene at D/Δx = `across`, run to t U/D = `end`.
+    pub fn scene(&self, across: usize, end: f64) -> Result<Scene, Box<dyn Error>> {
+        let text = include_str!("../../../scenes/cylinder_re200.json");
+        let mut scene =
+            Scene::from_json(text, "cylinder_re200.json")?.with_particle_spacing(DIAMETER / across as f64);
+        scene.run.end_time = end * DIAMETER / SPEED;
+        Ok(scene)
+    }
+}
+
+impl Case for Cylinder {
+    fn name(&self) -> &'static str {
+        "cylinder-re200"
+    }
+
+    fn description(&self) -> &'static str {
+        "Flow past a cylinder, Re = 200 (§4.2): mean C_D, C_L amplitude and St against the grid solution"
+    }
+
+    fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn Error>> {
+        let lv = match level {
+            Level::Quick => QUICK,
+            Level::Paper => PAPER,
+        };
+        let scene = self.scene(lv.across, lv.end)?;
+        let density = scene.parameters.reference_density;
+        let built = scene.build()?;
+        let history = built
+            .forces
+            .first()
+            .ok_or("the cylinder scene records the force on its cylinder")?
+            .1
+            .clone();
+        let mut sim = built.simulation;
+        let particles = sim.particles().len();
+        let mut progress = Progress::new(&format!("{} D/Δx = {}", self.name(), lv.across));
+        let start = Instant::now();
+        while sim.time() < scene.run.end_time {
+            sim.step()?;
+            progress.update(
+                sim.step_count(),
+                sim.time(),
+                scene.run.end_time,
+                sim.particles().len(),
+            );
+        }
+        progress.finish();
+        let cost = Cost::new(particles, sim.step_count(), start.elapsed().as_secs_f64());
+        let samples = history.lock().expect("force history").clone();
+        let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
+        for s in &samples {
+            let c = s.coefficients(density, SPEED, DIAMETER);
+            t.push(s.time * SPEED / DIAMETER);
+            cd.push(c.x);
+            cl.push(c.y);
+        }
+        std::fs::create_dir_all(out)?;
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(["t_star", "C_D", "C_L"])?;
+        for k in 0..t.len() {
+            csv.serialize((t[k], cd[k], cl[k]))?;
+        }
+        write_atomic(&out.join("forces.csv"), &csv.into_inner()?)?;
+        let figures = figures(out, &sim, &t, &cd, &cl)?;
+        let reference = cylinder_statistics(CylinderMesh::M2);
+        let s = shedding(&t, &cd, &cl, lv.window_start, 0.25)?;
+        // t is in units of D/U, so the lift frequency is the Strouhal number.
+        let strouhal = s.frequency;
+        let source = "OpenFOAM, mesh M2 (reference-data)";
+        let window = format!(
+            "tU/D ∈ [{:.1}, {:.1}], {} periods",
+            s.window.0, s.window.1, s.periods
+        );
+        let relative = |value: f64, reference: f64, tol: f64, metric: &str| {
+            Check::new(
+                &format!("{metric}, {window}"),
+                value / reference - 1.0,
+                0.0,
+                tol,
+                source,
+            )
+        };
+        Ok(Outcome {
+            checks: vec![
+                relative(
+                    s.drag_mean,
+                    reference.drag_mean,
+                    lv.drag,
+                    "mean C_D / reference − 1",
+                ),
+                relative(
+                    s.lift_amplitude,
+                    reference.lift_amplitude,
+                    lv.lift,
+                    "C_L amplitude / reference − 1",
+                ),
+                relative(strouhal, reference.strouhal, lv.strouhal, "St / reference − 1"),
+                Check::reported("mean C_D", s.drag_mean, quoted::PAPER_CYLINDER_DRAG, "the paper"),
+                Check::reported(
+                    "C_L amplitude",
+                    s.lift_amplitude,
+                    quoted::PAPER_CYLINDER_LIFT_AMPLITUDE,
+                    "the paper",
+                ),
+                Check::reported("St", strouhal, reference.strouhal, source),
+            ],
+            cost,
+            figures,
+        })
+    }
+
+    fn smoke(&self) -> Result<(), Box<dyn Error>> {
+        let mut sim = self.scene(QUICK.across, QUICK.end)?.build()?.simulation;
+        for _ in 0..SMOKE_STEPS {
+            sim.step()?;
+        }
+        Ok(())
+    }
+}
+
+/// C_D(t), C_L(t) against the grid history, and a snapshot coloured by |u|.
+fn figures(
+    out: &Path,
+    sim: &Simulation<2>,
+    t: &[f64],
+    cd: &[f64],
+    cl: &[f64],
+) -> Result<Vec<String>, Box<dyn Error>> {
+    let reference = cylinder_history(CylinderMesh::M2);
+    let end = t.last().copied().unwrap_or(0.0);
+    let shown = |f: fn(&reference_data::ForceCoefficients) -> f64| {
+        reference
+            .iter()
+            .filter(|r| r.t_star <= end)
+            .map(|r| (r.t_star, f(r)))
+            .collect::<Vec<_>>()
+    };
+    for (file, name, values, grid) in [
+        ("drag.png", "C_D", cd, shown(|r| r.drag)),
+        ("lift.png", "C_L", cl, shown(|r| r.lift)),
+    ] {
+        line_chart(
+            &out.join(file),
+            Axes {
+                title: &format!("cylinder, Re = 200: {name}(t)"),
+                x: "t U/D",
+                y: name,
+                legend: SeriesLabelPosition::UpperRight,
+            },
+            &[
+                Series::line(
+                    "this solver",
+                    t.iter().copied().zip(values.iter().copied()).collect(),
+                ),
+                Series::line("OpenFOAM M2 (spin-triggered onset)", grid),
+            ],
+        )?;
+    }
+    let p = sim.particles();
+    let shown: Vec<usize> = (0..p.len())
+        .filter(|&i| {
+            matches!(
+                p.kind[i],
+                ParticleKind::Fluid | ParticleKind::Inflow | ParticleKind::Outflow
+            )
+        })
+        .collect();
+    let positions: Vec<_> = shown
+        .iter()
+        .map(|&i| (p.position[i].x / DIAMETER, p.position[i].y / DIAMETER))
+        .collect();
+    let speed: Vec<_> = shown.iter().map(|&i| p.velocity[i].norm() / SPEED).collect();
+    particle_snapshot(
+        &out.join("snapshot.png"),
+        &format!("cylinder, Re = 200: |u|/U at t U/D = {end:.0} (x/D, y/D)"),
+        &positions,
+        &speed,
+        "|u|/U",
+        (0.0, 1.6),
+    )?;
+    Ok(["drag.png", "lift.png", "snapshot.png"]
+        .map(String::from)
+        .to_vec())
+}
