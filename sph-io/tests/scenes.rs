@@ -191,6 +191,39 @@ fn the_cylinder_scene_builds_the_paper_case_and_runs() {
     }
 }
 
+/// The steps of §4.3: about the paper's particle counts (44 550 and 26 160;
+/// the scenes' inlet channel lengths are decisions, see their descriptions),
+/// an inflow across the inlet channel only, an outflow across the whole
+/// downstream channel, and a few steps.
+#[test]
+fn the_step_scenes_build_the_paper_cases_and_run() {
+    for (file, paper, across_inlet) in [
+        ("backward_facing_step_re389.json", 44_550.0, 31),
+        ("backward_facing_step_re100.json", 26_160.0, 24),
+    ] {
+        let mut sim = build(&repository_scene(file)).expect("the scene builds");
+        let p = sim.particles();
+        let fluid = p.count(ParticleKind::Fluid) as f64;
+        assert!(
+            (fluid / paper - 1.0).abs() < 0.05,
+            "{file}: {fluid} fluid particles"
+        );
+        assert_eq!(
+            p.count(ParticleKind::Inflow) % across_inlet,
+            0,
+            "{file}: whole layers"
+        );
+        assert_eq!(
+            p.count(ParticleKind::Outflow) / p.count(ParticleKind::Inflow),
+            2,
+            "{file}"
+        );
+        for _ in 0..3 {
+            sim.step().expect("the step runs");
+        }
+    }
+}
+
 #[test]
 fn a_non_reflecting_velocity_is_refused() {
     let mut scene = repository_scene("open_channel_re10.json");
