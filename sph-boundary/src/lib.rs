@@ -11,4 +11,4 @@ pub mod walls;
 pub use open::{
     BufferLog, BufferRole, BufferSample, BufferTotals, NonReflecting, OpenBoundary, Prescription, Threshold,
 };
-pub use walls::{wall_particles, ForceHistory, ForceSample, Wall, WallCondition};
+pub use walls::{wall_particles, ForceHistory, ForceSample, Wall, WallCondition, PENETRATION_DEPTH};

@@ -86,6 +86,19 @@ impl<const D: usize> ForceSample<D> {
     }
 }
 
+/// How deep (in Δx) a particle must be inside a solid to have entered it.
+///
+/// Decision: a quarter of Δx, not zero. The solid's surface lies Δx/2 in
+/// front of its first layer of wall particles; a fluid particle is pushed
+/// back by that layer, not by the surface, and one that grazes a corner or
+/// is carried along a wall can cross the surface by a small fraction of Δx
+/// and leave again. Counted at zero depth, runs of the step and the cylinder
+/// stopped on particles 0.3–7.5 % of Δx inside (a fluid particle turning
+/// round the step's corner at Re = 389, 0.003Δx deep). A quarter of Δx
+/// deep, a particle stands closer to the first wall layer than a quarter
+/// spacing: it has crossed into the wall's lattice, which is a leak.
+pub const PENETRATION_DEPTH: f64 = 0.25;
+
 /// The force history of a wall, shared with whoever reads it during the run.
 pub type ForceHistory<const D: usize> = Arc<Mutex<Vec<ForceSample<D>>>>;
 
@@ -139,15 +152,21 @@ impl<const D: usize> Wall<D> {
         self.group
     }
 
-    /// Integrated particles inside the solid: (id, position) of each.
-    pub fn particles_inside(&self, particles: &Particles<D>) -> Vec<(u64, Vector<D>)> {
-        self.inside(particles).collect()
+    /// Integrated particles that entered the solid, deeper than
+    /// [`PENETRATION_DEPTH`] × Δx: (id, position) of each.
+    pub fn particles_inside(&self, particles: &Particles<D>, spacing: f64) -> Vec<(u64, Vector<D>)> {
+        self.inside(particles, spacing).collect()
     }
 
-    fn inside<'a>(&'a self, particles: &'a Particles<D>) -> impl Iterator<Item = (u64, Vector<D>)> + 'a {
+    fn inside<'a>(
+        &'a self,
+        particles: &'a Particles<D>,
+        spacing: f64,
+    ) -> impl Iterator<Item = (u64, Vector<D>)> + 'a {
+        let depth = PENETRATION_DEPTH * spacing;
         (0..particles.len())
-            .filter(|&i| {
-                particles.kind[i].is_integrated() && self.solid.distance(&particles.position[i]) < 0.0
+            .filter(move |&i| {
+                particles.kind[i].is_integrated() && self.solid.distance(&particles.position[i]) < -depth
             })
             .map(|i| (particles.id[i], particles.position[i]))
     }
@@ -305,7 +324,7 @@ impl<const D: usize> Boundary<D> for Wall<D> {
     }
 
     fn after_shifting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
-        match self.inside(particles).next() {
+        match self.inside(particles, ctx.parameters.particle_spacing).next() {
             None => Ok(()),
             Some((id, x)) => Err(BoundaryError {
                 boundary: self.name.clone(),

@@ -8,8 +8,10 @@ use sph_boundary::WallCondition;
 use sph_core::prelude::*;
 use sph_geometry::{Aabb, FluidParticle, HalfSpace, Point};
 
-#[test]
-fn a_particle_thrown_into_a_wall_is_reported_with_its_id_and_step() {
+/// A column of 10 × 10 particles on a no-slip floor, one of its lowest row
+/// (x = 0.55) given the velocity `kick`; returns the simulation and the id
+/// of the kicked particle.
+fn column_on_a_floor(kick: Vector<2>) -> (Simulation<2>, u64, Point<2>) {
     let dx = 0.1;
     let parameters = Parameters::<2>::new(dx, 10.0, 1.0, 1.0);
     let fluid: Vec<FluidParticle<2>> = (0..10)
@@ -19,8 +21,6 @@ fn a_particle_thrown_into_a_wall_is_reported_with_its_id_and_step() {
             volume: dx * dx,
         })
         .collect();
-    // The particle of the lowest row at x = 0.55 (pushed 6th) moves down at
-    // 10 c0: it is deep inside the floor after one step.
     let thrown = Point::<2>::new(0.55, 0.05);
     let floor = WallSpec {
         solid: Box::new(HalfSpace::new(Point::<2>::zeros(), Point::<2>::new(0.0, 1.0))),
@@ -33,7 +33,7 @@ fn a_particle_thrown_into_a_wall_is_reported_with_its_id_and_step() {
         |_| 1000.0,
         |x| {
             if (x - thrown).norm() < 1e-9 {
-                Vector::<2>::new(0.0, -100.0)
+                kick
             } else {
                 Vector::zeros()
             }
@@ -50,6 +50,13 @@ fn a_particle_thrown_into_a_wall_is_reported_with_its_id_and_step() {
         .find(|&i| (sim.particles().position[i] - thrown).norm() < 1e-9)
         .map(|i| sim.particles().id[i])
         .expect("the thrown particle");
+    (sim, thrown_id, thrown)
+}
+
+/// Thrown down at 10 c0, the particle is deep inside the floor after one step.
+#[test]
+fn a_particle_thrown_into_a_wall_is_reported_with_its_id_and_step() {
+    let (mut sim, thrown_id, _) = column_on_a_floor(Vector::<2>::new(0.0, -100.0));
     let error = sim.step().expect_err("the particle crossed the floor");
     let message = error.to_string();
     println!("{message}");
@@ -62,4 +69,19 @@ fn a_particle_thrown_into_a_wall_is_reported_with_its_id_and_step() {
         other => panic!("expected a boundary error, got {other}"),
     }
     assert!(message.contains("entered the solid"), "{message}");
+}
+
+/// A particle that crosses the surface by less than a quarter of Δx (here
+/// 0.07Δx: it starts Δx/2 above it and is placed 0.57Δx lower) has not
+/// entered the wall's lattice and the run goes on; placed half a spacing
+/// deeper it has, and the run stops.
+#[test]
+fn grazing_the_surface_is_not_entering_the_solid() {
+    for (drop, entered) in [(0.057, false), (0.107, true)] {
+        let (mut sim, id, thrown) = column_on_a_floor(Vector::zeros());
+        let p = sim.particles_mut();
+        let i = (0..p.len()).find(|&i| p.id[i] == id).unwrap();
+        p.position[i] = thrown - Vector::<2>::new(0.0, drop);
+        assert_eq!(sim.step().is_err(), entered, "placed {drop} below its start");
+    }
 }

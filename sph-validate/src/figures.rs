@@ -196,6 +196,33 @@ pub fn particle_snapshot(
     draw_png(path, (SIZE.0, plot_height), draw)
 }
 
+/// A snapshot of the particles that carry the flow (fluid and buffers)
+/// coloured by |u|/`speed` from 0 to `top`, positions in units of `length`.
+pub fn flow_snapshot(
+    path: &Path,
+    title: &str,
+    particles: &sph_core::particles::Particles<2>,
+    (length, speed): (f64, f64),
+    top: f64,
+) -> Result<(), FigureError> {
+    use sph_core::particles::ParticleKind;
+    let p = particles;
+    let shown: Vec<usize> = (0..p.len())
+        .filter(|&i| {
+            matches!(
+                p.kind[i],
+                ParticleKind::Fluid | ParticleKind::Inflow | ParticleKind::Outflow
+            )
+        })
+        .collect();
+    let positions: Vec<_> = shown
+        .iter()
+        .map(|&i| (p.position[i].x / length, p.position[i].y / length))
+        .collect();
+    let magnitude: Vec<_> = shown.iter().map(|&i| p.velocity[i].norm() / speed).collect();
+    particle_snapshot(path, title, &positions, &magnitude, "|u|/U", (0.0, top))
+}
+
 /// Draws with `draw` on a fresh canvas of `size` and writes the PNG
 /// atomically to `path`.
 fn draw_png(

@@ -12,7 +12,7 @@
 //! yet run to the periodic state at the quick level (see the doc of
 //! `sph_boundary::NonReflecting` for what stopped it and what was changed).
 
-use crate::figures::{line_chart, particle_snapshot, Axes, Series};
+use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::shedding;
 use crate::progress::Progress;
 use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
@@ -228,27 +228,12 @@ fn figures(
             ],
         )?;
     }
-    let p = sim.particles();
-    let shown: Vec<usize> = (0..p.len())
-        .filter(|&i| {
-            matches!(
-                p.kind[i],
-                ParticleKind::Fluid | ParticleKind::Inflow | ParticleKind::Outflow
-            )
-        })
-        .collect();
-    let positions: Vec<_> = shown
-        .iter()
-        .map(|&i| (p.position[i].x / DIAMETER, p.position[i].y / DIAMETER))
-        .collect();
-    let speed: Vec<_> = shown.iter().map(|&i| p.velocity[i].norm() / SPEED).collect();
-    particle_snapshot(
+    flow_snapshot(
         &out.join("snapshot.png"),
-        &format!("cylinder, Re = 200: |u|/U at t U/D = {end:.0} (x/D, y/D)"),
-        &positions,
-        &speed,
-        "|u|/U",
-        (0.0, 1.6),
+        &format!("cylinder, Re = 200: t U/D = {end:.0} (x/D, y/D)"),
+        sim.particles(),
+        (DIAMETER, SPEED),
+        1.6,
     )?;
     Ok(["drag.png", "lift.png", "snapshot.png"]
         .map(String::from)

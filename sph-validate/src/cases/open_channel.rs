@@ -14,7 +14,7 @@
 //! resolution, so that the levels measure the same quantity. The profiles
 //! are sampled at 16 bin centres.
 
-use crate::figures::{line_chart, particle_snapshot, Axes, Series};
+use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
 use crate::progress::Progress;
 use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
@@ -68,17 +68,27 @@ const COUNT_TOLERANCE: f64 = 0.01;
 
 /// Re = 10. Both levels run the paper's resolution, 32 across (Δx = H/32,
 /// the paper's H/31.25 rounded to whole rows), to t√(g/H) = 100: 3008
-/// particles, 16 000 steps, about 70 s on 2 cores. Coarser is not
-/// cheaper-but-looser here, it fails: measured at 16 across a particle
-/// enters the bed at t√(g/H) = 95.5; at 24 across the MSEP reaches 2.05 %
-/// (t√(g/H) = 97) and is 0.107 % at t = 0, where the bed is within the
-/// kernel of the lowest sampling point (interpolation bias).
-/// Measured at 32 across: max MSEP 0.272 % (t√(g/H) = 30; spikes of one
-/// sample, mean 0.05 %), profiles 0.51 / 1.12 / 1.63 % of u(H) at x = 0, H,
-/// 2H, fluid count within 0.39 %. The quick tolerance, 0.4 %, is 1.5× the
-/// measured worst so that a regression shows; the paper level keeps the
-/// issue's 0.15 % (the paper reports about 0.1 %), which this solver does
-/// not yet meet.
+/// particles, 16 000 steps, about 100 s on 2 cores. Coarser is not
+/// cheaper-but-looser here, it fails: measured (with u and p imposed at the
+/// inflow) at 16 across a particle enters the bed at t√(g/H) = 95.5; at 24
+/// across the MSEP reaches 2.05 % (t√(g/H) = 97) and is 0.107 % at t = 0,
+/// where the bed is within the kernel of the lowest sampling point.
+///
+/// Decision (the scene's inflow): Eq. 12's velocity is imposed, its
+/// pressure evolves. A subcritical channel takes one condition at its
+/// inflow (the flux) and one at its outflow; imposing the level as well
+/// (the paper's Eq. 12) reflects the long surface waves that the outflow
+/// sends back. Measured at 32 across: with u only, max MSEP 0.10 %
+/// (mean 0.02 %), profiles 0.49 / 0.42 / 0.42 % of u(H) at x = 0, H, 2H,
+/// fluid count within 0.24 %; with u and p imposed, max MSEP 0.27 %
+/// (spikes of one sample at t√(g/H) = 30 and 96, mean 0.05 %), profiles
+/// 0.51 / 1.12 / 1.63 %, count within 0.39 %. Both levels keep the issue's
+/// 0.15 % (the paper reports about 0.1 %).
+///
+/// Not registered: Re = 100 (`scenes/open_channel_re100.json`). With u and
+/// p imposed a quarter-wave seiche between inflow and outflow grows from
+/// t√(g/H) ≈ 20 (MSEP 0.77 % at 30) until a particle enters the bed at 53;
+/// with u only the level drifts and the fluid count changes by 78 % by 100.
 pub static RE10: OpenChannel = OpenChannel {
     name: "open-channel-re10",
     description: "Open-channel flow, Re = 10 (§4.1): MSEP at x = H over time, profiles at x = 0, H, 2H \
@@ -87,7 +97,7 @@ pub static RE10: OpenChannel = OpenChannel {
     paper_msep: quoted::PAPER_OPEN_CHANNEL_MSEP_RE10,
     quick: Tolerances {
         across: 32,
-        msep: 0.004,
+        msep: 0.0015,
         profile: 0.05,
     },
     paper: Tolerances {
@@ -389,27 +399,15 @@ impl OpenChannel {
             },
             &[Series::line("fluid particles", t(|r| r.fluid as f64))],
         )?;
-        let p = sim.particles();
-        let shown: Vec<usize> = (0..p.len())
-            .filter(|&i| {
-                matches!(
-                    p.kind[i],
-                    ParticleKind::Fluid | ParticleKind::Inflow | ParticleKind::Outflow
-                )
-            })
-            .collect();
-        let positions: Vec<_> = shown
-            .iter()
-            .map(|&i| (p.position[i].x, p.position[i].y))
-            .collect();
-        let speed: Vec<_> = shown.iter().map(|&i| p.velocity[i].norm()).collect();
-        particle_snapshot(
+        flow_snapshot(
             &out.join("snapshot.png"),
-            &format!("{}: particles at t √(g/H) = {END}", self.name),
-            &positions,
-            &speed,
-            "|u| (m/s)",
-            (0.0, flow.velocity(DEPTH)),
+            &format!(
+                "{}: particles at t √(g/H) = {END}, U = u(H) (x/H, y/H)",
+                self.name
+            ),
+            sim.particles(),
+            (DEPTH, flow.velocity(DEPTH)),
+            1.0,
         )?;
         Ok(["msep.png", "profiles.png", "count.png", "snapshot.png"]
             .map(String::from)
