@@ -8,8 +8,8 @@
 //!
 //! At Re = 10, 32 across (the `open_channel_flow` test): MSEP at most
 //! 0.27 % and 0.05 % on average up to t√(g/H) = 100, fluid count within
-//! 0.4 %. `federico`: 0.42 % at worst until a frozen outflow particle
-//! enters the bed at t√(g/H) = 32.
+//! 0.4 %. `federico`: 1.56 % at worst until a frozen outflow particle
+//! enters the bed at t√(g/H) = 38.
 
 #[path = "../tests/common/mod.rs"]
 mod common;

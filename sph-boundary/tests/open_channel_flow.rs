@@ -9,8 +9,8 @@
 //! the paper's Fig. 5.
 //!
 //! Measured: worst 0.266 %, mean 0.053 % over the 100 samples, fluid count
-//! within 0.39 %. Federico et al.: worst 0.417 %, mean 0.099 % up to
-//! t√(g/H) = 32 (the proposed inflow over the same time: 0.266 %, 0.072 %),
+//! within 0.39 %. Federico et al.: worst 1.555 %, mean 0.247 % up to
+//! t√(g/H) = 38 (the proposed inflow over the same time: 0.266 %, 0.066 %),
 //! when a frozen outflow particle next to the bed enters it.
 
 mod common;
