@@ -577,10 +577,18 @@ impl<const D: usize> OpenBoundary<D> {
     /// The particles among `far` (those within Δx/2 of the far end or past
     /// it, in slot order) that leave the buffer now: each one moving out
     /// through the far end that the image of a buffer particle has reached
-    /// within Δx/2 (each image replaces at most one), and each one more than
-    /// Δx past the far end. (A particle moving in, such as one just spawned
-    /// at an inflow, stays: replacing it too took 2 % of the particles of a
-    /// channel with an evolved inflow within two flow-through times.)
+    /// within Δx/2 (each image replaces at most one), each one past the far
+    /// end (s > R) that is not moving out, and each one more than Δx past
+    /// the far end. (A particle moving in inside the buffer, such as one
+    /// just spawned at an inflow, stays: replacing it too took 2 % of the
+    /// particles of a channel with an evolved inflow within two flow-through
+    /// times.)
+    ///
+    /// Decision: past the far end the images stand for the flow, and a
+    /// particle there that turns back has no place: kept, one at the
+    /// outflow of the backward-facing step at Re 389 (Δx = S/10) lingered
+    /// 100 steps beside the top wall, moving back at 0.05–0.1 U_max, and rose
+    /// into the wall at t = 11; deleted, the run went on to t = 28.
     ///
     /// Decision: a particle leaves through the far end when an image takes
     /// its place, not when it crosses s = R. The images continue the buffer
@@ -616,10 +624,11 @@ impl<const D: usize> OpenBoundary<D> {
                 .arrivals
                 .iter_mut()
                 .find(|a| a.is_some_and(|a| (a - x).norm() < 0.5 * spacing));
+            let past = self.threshold.signed_distance(&x) > self.width;
             if let Some(a) = arrived.filter(|_| leaving) {
                 *a = None;
                 doomed.push(i);
-            } else if self.threshold.signed_distance(&x) > self.width + spacing {
+            } else if self.threshold.signed_distance(&x) > self.width + spacing || (past && !leaving) {
                 doomed.push(i);
             }
         }

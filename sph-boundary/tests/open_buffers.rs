@@ -213,6 +213,29 @@ fn a_particle_moving_in_at_the_far_end_is_not_replaced() {
     assert_eq!(outlet.totals().deleted, 0);
 }
 
+/// Past the far end the images stand for the flow: a particle there that
+/// turns back is deleted (inside the buffer it is kept, above).
+#[test]
+fn a_particle_turning_back_past_the_far_end_is_deleted() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let back = Vector::<2>::new(-0.1, 0.0);
+    let turned = particles.push(Particle {
+        velocity: back,
+        ..particle(1.0 + R + 0.4 * DX, 0.3, ParticleKind::Outflow, 2)
+    });
+    let inside = particles.push(Particle {
+        velocity: back,
+        ..particle(1.0 + R - 0.3 * DX, 0.6, ParticleKind::Outflow, 2)
+    });
+    let mut outlet = outflow();
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    assert!(!particles.id.contains(&turned), "past the far end, moving back");
+    assert!(particles.id.contains(&inside), "inside the buffer, moving back");
+    assert_eq!(outlet.totals().deleted, 1);
+}
+
 #[test]
 fn backflow_turns_fluid_into_inflow_and_deletes_what_leaves_upstream() {
     let (prm, periodic) = (parameters(), Periodicity::none());

@@ -549,8 +549,8 @@ impl Scene {
     /// regions hold no fluid and one whose buffers overlap.
     ///
     /// Decision: fluid regions may reach past an open boundary; what lies
-    /// beyond a buffer's far end (s > R + Δx/4, within the threshold's
-    /// extent) is not generated. The buffer width depends on Δx (the kernel
+    /// beyond a buffer's far end (s > R, within the threshold's extent: the
+    /// complement of what the buffer claims) is not generated. The buffer width depends on Δx (the kernel
     /// support rounded up to whole layers), so a scene whose fluid reaches
     /// far enough builds at any resolution.
     pub fn build(&self) -> Result<BuiltScene, SceneError> {
@@ -623,7 +623,7 @@ impl Scene {
             let beyond = |x: &Point<2>| {
                 buffers.iter().any(|b| {
                     let t = b.threshold();
-                    t.spans(x) && t.signed_distance(x) > b.width() + 0.25 * dx
+                    t.spans(x) && t.signed_distance(x) > b.width()
                 })
             };
             let mut positions = fluid_particles(&shape, cut, &lattice);
