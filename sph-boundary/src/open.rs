@@ -10,9 +10,10 @@
 //!   "we copy all the information of the particle to the new inflow
 //!   particle"); prescribed quantities then take their prescribed values;
 //! - a buffer particle at the far end (s near R) is deleted when the image
-//!   of another buffer particle (below) takes its place, or once it is Δx
-//!   past the far end (the paper's outflow, which deletes at s > R; at an
-//!   inflow, the backflow leaving upstream);
+//!   of another buffer particle (below) takes its place, once it is Δx/2
+//!   past the far end, or as soon as it is past the far end and turns back
+//!   (the paper's outflow, which deletes at s > R; at an inflow, the
+//!   backflow leaving upstream);
 //! - a fluid particle that entered the buffer (0 < s ≤ R) becomes a buffer
 //!   particle (the paper's outflow; at an inflow, the backflow of a reversed
 //!   flow, the limitation stated in the paper's conclusion).
@@ -578,8 +579,8 @@ impl<const D: usize> OpenBoundary<D> {
     /// it, in slot order) that leave the buffer now: each one moving out
     /// through the far end that the image of a buffer particle has reached
     /// within Δx/2 (each image replaces at most one), each one past the far
-    /// end (s > R) that is not moving out, and each one more than Δx past
-    /// the far end. (A particle moving in inside the buffer, such as one
+    /// end (s > R) that is not moving out, and each one more than Δx/2
+    /// past the far end. (A particle moving in inside the buffer, such as one
     /// just spawned at an inflow, stays: replacing it too took 2 % of the
     /// particles of a channel with an evolved inflow within two flow-through
     /// times.)
@@ -605,8 +606,12 @@ impl<const D: usize> OpenBoundary<D> {
     /// reaches it moves the far end by less than Δx/2 at a time: the channel
     /// then runs to t√(g/H) = 100, and the pulsatile channel's worst
     /// profile error falls from 0.41 % to 0.18 %. Where no image comes (a
-    /// row with one particle too many), the particle goes Δx past the far
-    /// end, outside every fluid particle's support.
+    /// row with one particle too many), the particle goes on past the far
+    /// end, outside every fluid particle's support, until Δx/2 beyond it.
+    /// (At Δx beyond, the cylinder channel's outflow particles next to the
+    /// free-slip walls, in the corner the images leave, rose 0.29Δx into the
+    /// wall at tU/D = 23 (D/Δx = 10); at Δx/2 the run reached tU/D = 40.
+    /// The open channel's results did not change.)
     fn replaced(&mut self, particles: &Particles<D>, far: &[usize], spacing: f64) -> Vec<usize> {
         let shift = self.threshold.normal * self.width;
         self.arrivals.clear();
@@ -628,7 +633,7 @@ impl<const D: usize> OpenBoundary<D> {
             if let Some(a) = arrived.filter(|_| leaving) {
                 *a = None;
                 doomed.push(i);
-            } else if self.threshold.signed_distance(&x) > self.width + spacing || (past && !leaving) {
+            } else if self.threshold.signed_distance(&x) > self.width + 0.5 * spacing || (past && !leaving) {
                 doomed.push(i);
             }
         }

@@ -169,11 +169,11 @@ fn a_particle_past_the_far_end_stays_until_an_image_takes_its_place() {
     let ctx = context(&prm, &periodic, 0.0);
     let mut particles = Particles::new();
     let waiting = particles.push(particle(1.0 + R + 0.4 * DX, 0.3, ParticleKind::Outflow, 2));
-    let gone = particles.push(particle(1.0 + R + 1.01 * DX, 0.6, ParticleKind::Outflow, 2));
+    let gone = particles.push(particle(1.0 + R + 0.51 * DX, 0.6, ParticleKind::Outflow, 2));
     let mut outlet = outflow();
     outlet.after_shifting(&mut particles, &ctx).unwrap();
     assert!(particles.id.contains(&waiting), "no image has reached it yet");
-    assert!(!particles.id.contains(&gone), "more than Δx past the far end");
+    assert!(!particles.id.contains(&gone), "more than Δx/2 past the far end");
     // A particle entering at the threshold puts its image 0.2 Δx from it.
     particles.push(particle(1.0 + 0.6 * DX, 0.3, ParticleKind::Fluid, 0));
     outlet.after_shifting(&mut particles, &ctx).unwrap();

@@ -9,7 +9,7 @@
 //! amplitude |U(y)|: relative to the profile itself it would blow up where
 //! the flow reverses), no particle is lost, and every buffer particle lies
 //! in its own buffer (which a particle leaving through the far end may
-//! overstay by up to Δx, until an image takes its place).
+//! overstay by up to Δx/2, until an image takes its place).
 //!
 //! Womersley: u(y, t) = Re[F0/(iω) (1 − cosh(k(y − H/2))/cosh(kH/2)) e^{iωt}],
 //! k = √(iω/ν); here ν = 0.1, ω = 2.5 (Womersley number (H/2)√(ω/ν) = 2.5),
@@ -101,8 +101,8 @@ fn pulsatile_flow_reversing_through_open_boundaries_follows_womersley() {
                     let x = p.position[i].x;
                     match p.kind[i] {
                         ParticleKind::Fluid => !(0.0..=LENGTH).contains(&x),
-                        ParticleKind::Inflow => !(-r - dx..0.0).contains(&x),
-                        ParticleKind::Outflow => !(x > LENGTH && x <= LENGTH + r + dx),
+                        ParticleKind::Inflow => !(-r - 0.5 * dx..0.0).contains(&x),
+                        ParticleKind::Outflow => !(x > LENGTH && x <= LENGTH + r + 0.5 * dx),
                         _ => false,
                     }
                 })
