@@ -8,9 +8,15 @@
 //! solution (OpenFOAM, mesh M2; reference-data). The grid run's shedding
 //! was triggered by a spin pulse, so only the periodic state is compared.
 //!
-//! Not yet in the registry (`registry::all_cases`): the channel does not
-//! yet run to the periodic state at the quick level (see the doc of
-//! `sph_boundary::NonReflecting` for what stopped it and what was changed).
+//! Not yet in the registry (`registry::all_cases`). Measured at the quick
+//! resolution D/Δx = 10 (14 307 particles): the scene runs to tU/D = 40
+//! (5334 steps, 7 min on 2 cores), but what it measures is not shedding:
+//! C_L is the channel's transverse acoustic mode (period 0.85 D/U, the
+//! 2·8D/c0 of the channel; ±8 unsmoothed, ±1.6 over a running mean of one
+//! D/U) and the mean C_D is 0.82 against the grid's 1.49. D/Δx = 20 costs
+//! about 25 min to tU/D = 40 at the present throughput. (What stopped the
+//! channel before is in the docs of `sph_boundary::NonReflecting` and
+//! `OpenBoundary`'s far end.)
 
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::shedding;
