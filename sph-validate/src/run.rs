@@ -106,11 +106,7 @@ fn count_row(p: &Particles<2>, time: f64) -> Vec<f64> {
     ] {
         row.push(p.count(kind) as f64);
     }
-    let fluid_mass = (0..p.len())
-        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-        .map(|i| p.mass[i])
-        .sum();
-    row.push(fluid_mass);
+    row.push(crate::metrics::fluid_mass(p));
     row
 }
 

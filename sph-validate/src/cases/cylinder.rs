@@ -18,17 +18,16 @@
 //! channel before is in the docs of `sph_boundary::NonReflecting` and
 //! `OpenBoundary`'s far end.)
 
+use crate::cases::{run_to_end, smoke_steps};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::shedding;
-use crate::progress::Progress;
-use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
+use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::{cylinder_history, cylinder_statistics, quoted, CylinderMesh};
 use sph_core::prelude::*;
 use sph_io::{write_atomic, Scene};
 use std::error::Error;
 use std::path::Path;
-use std::time::Instant;
 
 /// Cylinder diameter D (m) of the scene.
 const DIAMETER: f64 = 0.1;
@@ -110,20 +109,8 @@ impl Case for Cylinder {
             .1
             .clone();
         let mut sim = built.simulation;
-        let particles = sim.particles().len();
-        let mut progress = Progress::new(&format!("{} D/Δx = {}", self.name(), lv.across));
-        let start = Instant::now();
-        while sim.time() < scene.run.end_time {
-            sim.step()?;
-            progress.update(
-                sim.step_count(),
-                sim.time(),
-                scene.run.end_time,
-                sim.particles().len(),
-            );
-        }
-        progress.finish();
-        let cost = Cost::new(particles, sim.step_count(), start.elapsed().as_secs_f64());
+        let label = format!("{} D/Δx = {}", self.name(), lv.across);
+        let cost = run_to_end(&mut sim, scene.run.end_time, &label, |_| Ok(()))?;
         let samples = history.lock().expect("force history").clone();
         let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
         for s in &samples {
@@ -188,11 +175,7 @@ impl Case for Cylinder {
     }
 
     fn smoke(&self) -> Result<(), Box<dyn Error>> {
-        let mut sim = self.scene(QUICK.across, QUICK.end)?.build()?.simulation;
-        for _ in 0..SMOKE_STEPS {
-            sim.step()?;
-        }
-        Ok(())
+        smoke_steps(self.scene(QUICK.across, QUICK.end)?.build()?.simulation)
     }
 }
 

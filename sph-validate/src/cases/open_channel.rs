@@ -14,17 +14,16 @@
 //! resolution, so that the levels measure the same quantity. The profiles
 //! are sampled at 16 bin centres.
 
+use crate::cases::{run_to_end, smoke_steps};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
-use crate::progress::Progress;
-use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
+use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::quoted;
 use sph_core::prelude::*;
 use sph_io::{write_atomic, Scene};
 use std::error::Error;
 use std::path::Path;
-use std::time::Instant;
 
 /// Depth H (m) of the scenes.
 const DEPTH: f64 = 1.0;
@@ -205,25 +204,18 @@ impl Case for OpenChannel {
         let mut sim = scene.build()?.simulation;
         let msep_points = vertical_line(DEPTH, 0.0, DEPTH, MSEP_POINTS);
         let mut history = vec![self.history_row(&sim, &flow, &msep_points)?];
-        let mut progress = Progress::new(&format!("{} {}×", self.name, tol.across));
-        let particles = sim.particles().len();
-        let start = Instant::now();
+        // Samples at t√(g/H) = 1, 2, …, END, each taken at the first step at
+        // or after it (to rounding); the run ends with the last.
+        let sampled = |t: f64| t * flow.time_unit * (1.0 - 1e-12);
         let mut next = 1.0;
-        while next <= END + 1e-9 {
-            sim.step()?;
-            if sim.time() >= next * flow.time_unit * (1.0 - 1e-12) {
-                history.push(self.history_row(&sim, &flow, &msep_points)?);
+        let label = format!("{} {}×", self.name, tol.across);
+        let cost = run_to_end(&mut sim, sampled(END), &label, |sim| {
+            if sim.time() >= sampled(next) {
+                history.push(self.history_row(sim, &flow, &msep_points)?);
                 next += 1.0;
             }
-            progress.update(
-                sim.step_count(),
-                sim.time(),
-                scene.run.end_time,
-                sim.particles().len(),
-            );
-        }
-        progress.finish();
-        let cost = Cost::new(particles, sim.step_count(), start.elapsed().as_secs_f64());
+            Ok(())
+        })?;
         std::fs::create_dir_all(out)?;
         write_history(out, &history)?;
         let profiles = self.profiles(&sim, &flow, out)?;
@@ -236,11 +228,7 @@ impl Case for OpenChannel {
     }
 
     fn smoke(&self) -> Result<(), Box<dyn Error>> {
-        let mut sim = self.scene(self.quick.across, END)?.build()?.simulation;
-        for _ in 0..SMOKE_STEPS {
-            sim.step()?;
-        }
-        Ok(())
+        smoke_steps(self.scene(self.quick.across, END)?.build()?.simulation)
     }
 }
 

@@ -7,7 +7,7 @@
 //! so the kinetic energy decays as E(t) = E(0) exp(−4νk²t) = E(0) exp(−16π²νt/L²).
 
 use crate::progress::Progress;
-use crate::registry::{Case, Check, Cost, Level, Outcome, SMOKE_STEPS};
+use crate::registry::{Case, Check, Cost, Level, Outcome};
 use sph_core::prelude::*;
 use sph_geometry::lattice::cartesian_lattice;
 use sph_io::write_atomic;
@@ -250,10 +250,6 @@ impl Case for TaylorGreenCase {
 
     fn smoke(&self) -> Result<(), Box<dyn std::error::Error>> {
         let case = TaylorGreen::new(100);
-        let mut sim = case.simulation(case.parameters());
-        for _ in 0..SMOKE_STEPS {
-            sim.step()?;
-        }
-        Ok(())
+        super::smoke_steps(case.simulation(case.parameters()))
     }
 }
