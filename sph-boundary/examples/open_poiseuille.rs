@@ -5,7 +5,7 @@
 //! thresholds; at the end, the buffers' bookkeeping. A step error is printed
 //! and ends the run with status 1.
 //!
-//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|pressure|driven|plug] [shift|noshift]
+//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|pressure|driven|plug] [shift|noshift] [free|guided]
 //!
 //! Re = u_max H/ν = 10, body force 8νu_max/H² along the channel, no-slip plates:
 //! - fed (default): the inflow imposes the parabola and p = 0, the outflow
@@ -16,6 +16,9 @@
 //! - driven: both buffers evolve;
 //! - plug: a uniform stream between free-slip plates, no body force, both
 //!   buffers evolve.
+//!
+//! `guided` makes both buffers move their particles along their normal only
+//! (`OpenBoundary::guided`).
 
 #[path = "../tests/common/mod.rs"]
 mod common;
@@ -58,6 +61,7 @@ fn main() {
             WallCondition::NoSlip
         },
         shifting: args.get(3).is_none_or(|v| v != "noshift"),
+        guided: args.get(4).is_some_and(|v| v == "guided"),
     };
     let (mut sim, inflow, outflow) = open_channel(&settings);
     let count0 = sim.particles().count(ParticleKind::Fluid);

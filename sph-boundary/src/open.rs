@@ -25,6 +25,10 @@
 //! refills its upstream end. An [`OpenBoundary`] is an inflow or an outflow
 //! only by the kind of its particles and by what it prescribes.
 //!
+//! A guided buffer ([`OpenBoundary::guided`]) whose velocity evolves moves
+//! its particles along n only: the developed duct flow that the images below
+//! assume.
+//!
 //! Every creation, deletion and change of kind is counted with its mass
 //! ([`BufferTotals`]), so that the fluid mass balance closes exactly.
 //!
@@ -78,6 +82,11 @@ impl<const D: usize, T> Prescription<D, T> {
     /// Whether the quantity is held fixed against the SPH rates.
     fn is_held(&self) -> bool {
         matches!(self, Prescription::Prescribed(_) | Prescription::Frozen)
+    }
+
+    /// Whether the quantity follows the SPH rates (from the start, or after it).
+    fn is_evolved(&self) -> bool {
+        matches!(self, Prescription::Evolved | Prescription::AtStart(_))
     }
 }
 
@@ -265,6 +274,8 @@ pub struct OpenBoundary<const D: usize> {
     /// Where the buffer's particles have images, reused by `replaced`
     /// (`None` once an image has replaced a particle).
     arrivals: Vec<Option<Point<D>>>,
+    /// Whether its particles move along the normal only (`guided`).
+    guided: bool,
     /// Whether the `AtStart` values have been applied.
     started: bool,
     totals: BufferTotals,
@@ -292,6 +303,7 @@ impl<const D: usize> OpenBoundary<D> {
             slot_of_id: Vec::new(),
             leaving: Vec::new(),
             arrivals: Vec::new(),
+            guided: false,
             started: false,
             totals: BufferTotals::default(),
             log: None,
@@ -308,6 +320,13 @@ impl<const D: usize> OpenBoundary<D> {
     /// the equation of state).
     pub fn pressure(mut self, prescription: Prescription<D, f64>) -> Self {
         self.pressure = prescription;
+        self
+    }
+
+    /// Makes the buffer's particles move along its normal only, as in a
+    /// developed duct flow, while its velocity evolves (see `guides`).
+    pub fn guided(mut self) -> Self {
+        self.guided = true;
         self
     }
 
@@ -469,6 +488,33 @@ impl<const D: usize> OpenBoundary<D> {
         );
     }
 
+    /// Whether the buffer moves its particles along its normal only: it is
+    /// [`OpenBoundary::guided`] and its velocity evolves. Such a buffer
+    /// projects each particle's velocity (before every neighbour search) and
+    /// acceleration (after the rates) on n.
+    ///
+    /// Decision: guidance is the scene's choice, per buffer. The images
+    /// continue the buffer as a flow uniform along n (∂/∂n = 0, module doc);
+    /// in a developed duct flow, continuity then makes the transverse velocity
+    /// uniform across the buffer, hence zero, and a guided buffer keeps it so.
+    /// Left free there, the particles at the far end beside a no-slip wall,
+    /// facing images copied from the threshold, drift across the buffer: at
+    /// the outflow of the backward-facing step at Re 389 (Δx = 0.49) one rose
+    /// into the top wall at t = 112; guided, the far end held and the same
+    /// run went on to t = 545 (stopped by a fluid particle entering the bed at
+    /// x = 81). A body-driven channel 20 particles across fed by an evolved
+    /// inflow from rest went unstable at step 4001 (a density 10 % off) free,
+    /// and holds its profile within 0.25 % guided (`open_poiseuille`). Where
+    /// the flow crossing a buffer is not a duct flow, guidance is wrong: the
+    /// wake of the cylinder at Re 200 (D/Δx = 10) crossing a guided outflow
+    /// went unstable at tU/D = 11.5 (free, it runs to 40); under a free
+    /// surface the buffer's particles must rise and fall with the level
+    /// (guided, the open channel's outflow at Re 10 backed up and the
+    /// channel filled, 2752 → 5723 particles by t = 7.6 s).
+    fn guides(&self) -> bool {
+        self.guided && self.velocity.is_evolved()
+    }
+
     fn freezes(&self) -> bool {
         matches!(self.velocity, Prescription::Frozen) || matches!(self.pressure, Prescription::Frozen)
     }
@@ -507,6 +553,13 @@ impl<const D: usize> OpenBoundary<D> {
         }
         if let Some(condition) = self.non_reflecting {
             self.impose_non_reflecting(particles, ctx, condition);
+        }
+        if self.guides() {
+            let n = self.threshold.normal;
+            for &i in &self.slots {
+                let u = particles.velocity[i];
+                particles.velocity[i] = n * u.dot(&n);
+            }
         }
     }
 
@@ -760,9 +813,13 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         _ctx: &HookContext<D>,
     ) -> HookResult {
         let (hold_velocity, hold_pressure) = (self.velocity.is_held(), self.pressure.is_held());
+        let (n, guide) = (self.threshold.normal, self.guides());
         for &i in &self.slots {
             if hold_velocity {
                 rates[i].acceleration = Vector::zeros();
+            } else if guide {
+                let a = rates[i].acceleration;
+                rates[i].acceleration = n * a.dot(&n);
             }
             if hold_pressure {
                 rates[i].density_rate = 0.0;

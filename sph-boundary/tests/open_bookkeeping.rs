@@ -30,6 +30,7 @@ fn fed_channel() -> (Simulation<2>, BufferLog, BufferLog) {
         outflow_pressure: None,
         walls: WallCondition::NoSlip,
         shifting: true,
+        guided: false,
     })
 }
 

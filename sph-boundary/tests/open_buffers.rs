@@ -321,6 +321,44 @@ fn prescribed_quantities_are_imposed_and_held_against_the_rates() {
     assert_eq!(rates[1], busy);
 }
 
+/// Velocity and acceleration of an evolved inflow buffer, and of a fluid
+/// particle beside it, after `before_neighbours` and `after_rates` (the
+/// acceleration of every particle is (1, 1)).
+fn evolved_inflow_motion(mut inlet: OpenBoundary<2>) -> [(Vector<2>, Vector<2>); 2] {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    particles.push(particle(-0.1, 0.3, ParticleKind::Inflow, 1));
+    particles.push(particle(0.5, 0.3, ParticleKind::Fluid, 0));
+    inlet.before_neighbours(&mut particles, &ctx).unwrap();
+    let kernel = ScaledKernel::<WendlandC2, 2>::new(prm.smoothing_length());
+    let neighbours = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
+    inlet.before_rates(&mut particles, &neighbours, &ctx).unwrap();
+    let busy = Rates {
+        density_rate: 1.0,
+        acceleration: Vector::<2>::new(1.0, 1.0),
+    };
+    let mut rates = vec![busy; 2];
+    inlet.after_rates(&particles, &mut rates, &ctx).unwrap();
+    [0, 1].map(|i| (particles.velocity[i], rates[i].acceleration))
+}
+
+#[test]
+fn a_guided_buffer_moves_along_its_normal_only() {
+    let [buffer, fluid] = evolved_inflow_motion(inflow().guided());
+    let along = (Vector::<2>::new(0.7, 0.0), Vector::<2>::new(1.0, 0.0));
+    assert_eq!(buffer, along, "(u, a) projected on the normal");
+    let untouched = (Vector::<2>::new(0.7, -0.1), Vector::<2>::new(1.0, 1.0));
+    assert_eq!(fluid, untouched, "fluid untouched");
+}
+
+#[test]
+fn a_buffer_not_guided_moves_freely() {
+    let [buffer, _] = evolved_inflow_motion(inflow());
+    let free = (Vector::<2>::new(0.7, -0.1), Vector::<2>::new(1.0, 1.0));
+    assert_eq!(buffer, free);
+}
+
 #[test]
 fn every_buffer_particle_has_one_image_r_beyond_it_with_its_state() {
     let (prm, periodic) = (parameters(), Periodicity::none());

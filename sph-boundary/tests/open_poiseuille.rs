@@ -16,6 +16,14 @@
 //! profile error of 2.8 % after 10 flow-through times (`open_poiseuille`
 //! example, mode `zero-gradient`), while it holds both within 0.4 % here.
 //! Measured: profile 0.315 %, count −0.33 %.
+//!
+//! The same channel started from rest with its inflow evolved (velocity and
+//! pressure, as the body-driven backward-facing step of the paper's §4.3.2)
+//! must develop the same flow: the inflow's buffer is then fed by what the
+//! SPH rates give it; both buffers are guided (`OpenBoundary::guided`: a
+//! developed duct flow). Measured: profile 0.25 %, count −0.33 % after 10
+//! flow-through times (not guided, it went unstable at step 4001, a density
+//! 10 % off).
 
 mod common;
 
@@ -30,18 +38,37 @@ fn parabola(y: f64, _t: f64) -> f64 {
 
 #[test]
 fn poiseuille_flow_between_an_inflow_and_an_outflow_stays_within_1_percent() {
+    check_after_ten_flow_through_times(|y| parabola(y, 0.0), Some(parabola), Some(0.0), false);
+}
+
+#[test]
+fn poiseuille_flow_fed_by_an_evolved_inflow_develops_from_rest_within_1_percent() {
+    check_after_ten_flow_through_times(|_| 0.0, None, None, true);
+}
+
+/// Runs the channel (20 across, Re 10) for 10 flow-through times from
+/// `initial_velocity` with the inflow's velocity and pressure prescriptions
+/// (evolved where `None`), its buffers `guided` or not, and checks the
+/// middle profile and the fluid count.
+fn check_after_ten_flow_through_times(
+    initial_velocity: fn(f64) -> f64,
+    inflow_velocity: Option<fn(f64, f64) -> f64>,
+    inflow_pressure: Option<f64>,
+    guided: bool,
+) {
     let (across, nu) = (20, 0.1);
     let (mut sim, _, _) = open_channel(&Settings {
         across,
         viscosity: nu,
         velocity_scale: 1.0,
         body_force: |_| 0.8,
-        initial_velocity: |y| parabola(y, 0.0),
-        inflow_velocity: Some(parabola),
-        inflow_pressure: Some(0.0),
+        initial_velocity,
+        inflow_velocity,
+        inflow_pressure,
         outflow_pressure: Some(0.0),
         walls: WallCondition::NoSlip,
         shifting: true,
+        guided,
     });
     let count0 = sim.particles().count(ParticleKind::Fluid) as f64;
     let flow_through = LENGTH / (2.0 / 3.0);

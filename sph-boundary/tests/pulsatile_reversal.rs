@@ -56,6 +56,7 @@ fn pulsatile_flow_reversing_through_open_boundaries_follows_womersley() {
         outflow_pressure: Some(0.0),
         walls: WallCondition::NoSlip,
         shifting: true,
+        guided: false,
     });
     let period = 2.0 * std::f64::consts::PI / OMEGA;
     let dx = HEIGHT / across as f64;

@@ -292,6 +292,11 @@ pub struct OpenBoundarySpec {
     /// How the buffer sets the pressure.
     #[serde(default)]
     pub pressure: Mode<ScalarField>,
+    /// Whether the buffer's particles move along its normal only
+    /// (sph_boundary's `OpenBoundary::guided`; default false): for a developed
+    /// duct flow, with an evolved velocity and no free surface.
+    #[serde(default)]
+    pub guided: bool,
 }
 
 /// How long to run.
@@ -530,6 +535,20 @@ impl Scene {
                     "non_reflecting sets the pressure only; the velocity is evolved, prescribed, at_start or frozen",
                 ));
             }
+            if b.guided && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen) {
+                return Err(refuse(
+                    at("guided"),
+                    true,
+                    "guides an evolved velocity (evolved or at_start); a prescribed or frozen one is held",
+                ));
+            }
+            if b.guided && self.parameters.free_surface.is_some() {
+                return Err(refuse(
+                    at("guided"),
+                    true,
+                    "not under a free surface: its particles must rise and fall with the level",
+                ));
+            }
             if let Mode::NonReflecting(c) = b.pressure {
                 if !positive(c.relaxation_time) || !c.pressure.is_finite() {
                     return Err(refuse(
@@ -695,9 +714,12 @@ impl Scene {
                 }
                 let width = b.width.unwrap_or_else(|| default_buffer_width(prm));
                 let group = 1000 + k as u32;
-                let buffer = OpenBoundary::new(&b.name, b.role, group, threshold, width)
+                let mut buffer = OpenBoundary::new(&b.name, b.role, group, threshold, width)
                     .velocity(vector_mode(&b.velocity))
                     .pressure(scalar_mode(&b.pressure, prm));
+                if b.guided {
+                    buffer = buffer.guided();
+                }
                 match b.pressure {
                     Mode::NonReflecting(condition) => buffer.non_reflecting(condition),
                     _ => buffer,

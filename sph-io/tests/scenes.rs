@@ -240,3 +240,17 @@ fn a_non_reflecting_velocity_is_refused() {
         "open_boundaries[1].pressure.non_reflecting"
     );
 }
+
+#[test]
+fn a_guided_buffer_is_refused_under_a_free_surface_and_with_a_held_velocity() {
+    let mut scene = repository_scene("open_channel_re10.json");
+    scene["open_boundaries"][1]["guided"] = json!(true);
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1].guided", "{e}");
+    assert!(e.allowed.contains("free surface"), "{e}");
+    let mut scene = repository_scene("backward_facing_step_re389.json");
+    scene["open_boundaries"][0]["velocity"] = json!("frozen");
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[0].guided", "{e}");
+    assert!(e.allowed.contains("evolved velocity"), "{e}");
+}

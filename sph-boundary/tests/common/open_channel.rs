@@ -33,6 +33,8 @@ pub struct Settings {
     pub walls: WallCondition,
     /// Particle shifting on or off.
     pub shifting: bool,
+    /// Whether both buffers are guided (`OpenBoundary::guided`).
+    pub guided: bool,
 }
 
 fn plate(y0: f64, y1: f64, reach: f64) -> Box<AxisBox<2>> {
@@ -97,6 +99,9 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
     }
     if let Some(p) = settings.outflow_pressure {
         outflow = outflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
+    }
+    if settings.guided {
+        (inflow, outflow) = (inflow.guided(), outflow.guided());
     }
     let logs = attach_buffers(&mut sim, inflow, outflow);
     (sim, logs.0, logs.1)
