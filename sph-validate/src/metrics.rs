@@ -138,9 +138,62 @@ pub fn shedding(
     })
 }
 
+/// The reattachment point of the recirculation behind a step: the
+/// downstream end of the longest run of reversed flow (u < 0) in the
+/// near-wall velocity `u` sampled at increasing `xs` along the bottom wall,
+/// where the wall shear τ_w ∝ ∂u/∂y changes sign; linear between the last
+/// reversed sample and the next. Reversed runs apart by less than `bridge`
+/// count as one. `None` where nothing is reversed or the run reaches the
+/// last sample (the bubble is longer than the line).
+///
+/// Decision: the longest run, not the first or last sign change: the corner
+/// eddy at the step (positive shear over x/S < 0.5) and a small reversal
+/// downstream each add sign changes of their own; `bridge` keeps a noisy
+/// sample near zero inside the bubble from splitting it.
+pub fn reattachment(xs: &[f64], u: &[f64], bridge: f64) -> Option<f64> {
+    assert_eq!(xs.len(), u.len(), "one velocity per station");
+    let reversed: Vec<usize> = (0..u.len()).filter(|&k| u[k] < 0.0).collect();
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    for &k in &reversed {
+        match runs.last_mut() {
+            Some((_, end)) if k == *end + 1 || xs[k] - xs[*end] <= bridge => *end = k,
+            _ => runs.push((k, k)),
+        }
+    }
+    let (_, last) = runs
+        .into_iter()
+        .max_by(|a, b| (xs[a.1] - xs[a.0]).total_cmp(&(xs[b.1] - xs[b.0])))?;
+    let next = last + 1;
+    (next < u.len()).then(|| xs[last] + (xs[next] - xs[last]) * (-u[last]) / (u[next] - u[last]))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reattachment_is_the_end_of_the_longest_reversed_run() {
+        let xs: Vec<f64> = (0..=200).map(|k| k as f64 * 0.1).collect();
+        // A bubble from x = 1 to 8, a corner eddy before it, a noisy
+        // sample at x = 6 and a small reversal at x = 12.
+        let u: Vec<f64> = xs
+            .iter()
+            .map(|&x| match x {
+                x if (5.95..6.05).contains(&x) => 0.01,
+                x if (11.95..12.15).contains(&x) => -0.001,
+                x => (x - 1.0) * (x - 8.0) * 0.01,
+            })
+            .collect();
+        let xr = reattachment(&xs, &u, 0.5).unwrap();
+        assert!((xr - 8.0).abs() < 1e-9, "{xr}");
+        let split = reattachment(&xs, &u, 0.0).unwrap();
+        assert!(
+            (split - 5.95).abs() < 0.05,
+            "no bridge: the blip splits the bubble, {split}"
+        );
+        assert_eq!(reattachment(&xs, &[1.0; 201], 0.5), None, "no bubble");
+        assert_eq!(reattachment(&xs, &[-1.0; 201], 0.5), None, "longer than the line");
+    }
 
     #[test]
     fn a_vertical_line_samples_bin_centres() {
