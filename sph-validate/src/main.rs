@@ -44,6 +44,10 @@ enum Command {
         /// List the cases and exit.
         #[arg(long)]
         list: bool,
+        /// Run the cases written but not yet in the gate instead (no
+        /// snapshot comparison).
+        #[arg(long)]
+        candidates: bool,
         /// Output folder.
         #[arg(long, default_value = "output")]
         out: PathBuf,
@@ -93,8 +97,9 @@ fn main() -> ExitCode {
             filter,
             level,
             list,
+            candidates,
             out,
-        } => run_all(filter.as_deref(), level, list, &out),
+        } => run_all(filter.as_deref(), level, (list, candidates), &out),
         Command::Bench {
             sides,
             threads,
@@ -127,11 +132,16 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_all(filter: Option<&str>, level: Level, list: bool, out: &std::path::Path) -> ExitCode {
-    let cases = registry::select(filter);
+fn run_all(
+    filter: Option<&str>,
+    level: Level,
+    (list, candidates): (bool, bool),
+    out: &std::path::Path,
+) -> ExitCode {
+    let cases = registry::select(filter, candidates);
     if list {
         for c in &cases {
-            println!("{:20} {}", c.name(), c.description());
+            println!("{:28} {}", c.name(), c.description());
         }
         return ExitCode::SUCCESS;
     }
@@ -144,7 +154,7 @@ fn run_all(filter: Option<&str>, level: Level, list: bool, out: &std::path::Path
         eprintln!("running {} ({level:?})", case.name());
         let outcome = case.run(level, &out.join(case.name())).map_err(|e| e.to_string());
         let snapshot_change = match (&outcome, level) {
-            (Ok(o), Level::Quick) => snapshot::compare(case.name(), o).err(),
+            (Ok(o), Level::Quick) if !candidates => snapshot::compare(case.name(), o).err(),
             _ => None,
         };
         let result = CaseResult {

@@ -129,9 +129,21 @@ pub fn all_cases() -> Vec<&'static dyn Case> {
     vec![&cases::taylor_green::CASE, &cases::open_channel::RE10]
 }
 
-/// The cases whose name contains `filter` (all of them without a filter).
-pub fn select(filter: Option<&str>) -> Vec<&'static dyn Case> {
-    all_cases()
+/// Cases written but not yet in the gate, run by `all --candidates`: what
+/// stops each is in its module doc.
+pub fn candidate_cases() -> Vec<&'static dyn Case> {
+    vec![&cases::cylinder::CASE, &cases::step::RE389, &cases::step::RE100]
+}
+
+/// The cases (the candidates instead with `candidates`) whose name contains
+/// `filter` (all of them without a filter).
+pub fn select(filter: Option<&str>, candidates: bool) -> Vec<&'static dyn Case> {
+    let cases = if candidates {
+        candidate_cases()
+    } else {
+        all_cases()
+    };
+    cases
         .into_iter()
         .filter(|c| filter.is_none_or(|f| c.name().contains(f)))
         .collect()

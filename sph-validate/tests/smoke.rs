@@ -1,18 +1,22 @@
-//! Every registered case builds its quick-level set-up and takes a few
+//! Every case, registered or candidate, builds its quick-level set-up and takes a few
 //! steps, so that a broken case is caught by `cargo test` without the gate.
 
-use sph_validate::registry::all_cases;
+use sph_validate::registry::{all_cases, candidate_cases};
 
 #[test]
 fn every_case_builds_and_steps() {
-    for case in all_cases() {
+    for case in all_cases().into_iter().chain(candidate_cases()) {
         case.smoke().unwrap_or_else(|e| panic!("{}: {e}", case.name()));
     }
 }
 
 #[test]
 fn case_names_are_unique_and_usable_as_folders() {
-    let mut names: Vec<_> = all_cases().iter().map(|c| c.name()).collect();
+    let mut names: Vec<_> = all_cases()
+        .into_iter()
+        .chain(candidate_cases())
+        .map(|c| c.name())
+        .collect();
     assert!(names
         .iter()
         .all(|n| n.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')));

@@ -8,7 +8,7 @@
 //! solution (OpenFOAM, mesh M2; reference-data). The grid run's shedding
 //! was triggered by a spin pulse, so only the periodic state is compared.
 //!
-//! Not yet in the registry (`registry::all_cases`). Measured at the quick
+//! A candidate (`registry::candidate_cases`), not yet in the gate. Measured at the quick
 //! resolution D/Δx = 10 (14 307 particles): the scene runs to tU/D = 40
 //! (5334 steps, 7 min on 2 cores), but what it measures is not shedding:
 //! C_L is the channel's transverse acoustic mode (period 0.85 D/U, the

@@ -2,6 +2,7 @@
 
 pub mod cylinder;
 pub mod open_channel;
+pub mod step;
 pub mod taylor_green;
 
 use crate::progress::Progress;
@@ -33,6 +34,17 @@ pub fn run_to_end(
         sim.step_count(),
         start.elapsed().as_secs_f64(),
     ))
+}
+
+/// Writes `rows` as a CSV file with a header from their field names
+/// (atomically).
+pub fn write_rows<T: serde::Serialize>(path: &std::path::Path, rows: &[T]) -> Result<(), Box<dyn Error>> {
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    for row in rows {
+        csv.serialize(row)?;
+    }
+    sph_io::write_atomic(path, &csv.into_inner()?)?;
+    Ok(())
 }
 
 /// The smoke run of `Case::smoke`: a few steps of `sim`.

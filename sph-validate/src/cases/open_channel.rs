@@ -14,7 +14,7 @@
 //! resolution, so that the levels measure the same quantity. The profiles
 //! are sampled at 16 bin centres.
 
-use crate::cases::{run_to_end, smoke_steps};
+use crate::cases::{run_to_end, smoke_steps, write_rows};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
 use crate::registry::{Case, Check, Level, Outcome};
@@ -217,7 +217,7 @@ impl Case for OpenChannel {
             Ok(())
         })?;
         std::fs::create_dir_all(out)?;
-        write_history(out, &history)?;
+        write_rows(&out.join("history.csv"), &history)?;
         let profiles = self.profiles(&sim, &flow, out)?;
         let figures = self.figures(out, &sim, &flow, &history, &profiles)?;
         Ok(Outcome {
@@ -401,13 +401,4 @@ impl OpenChannel {
             .map(String::from)
             .to_vec())
     }
-}
-
-fn write_history(out: &Path, history: &[HistoryRow]) -> Result<(), Box<dyn Error>> {
-    let mut csv = csv::Writer::from_writer(Vec::new());
-    for row in history {
-        csv.serialize(row)?;
-    }
-    write_atomic(&out.join("history.csv"), &csv.into_inner()?)?;
-    Ok(())
 }

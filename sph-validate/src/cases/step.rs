@@ -1,0 +1,364 @@
+//! Case 3 of the paper (§4.3, DESIGN.md §5): flow over a backward-facing
+//! step in Armaly's geometry (step S = 4.9, inlet channel h1 = 5.2, H = S + h1
+//! downstream; x from the step face, y from the downstream bottom wall), at
+//! Re = 389 with the inflow velocity prescribed at the start only (§4.3.1)
+//! and at Re = 100 driven by a body force, the inflow never prescribed
+//! (§4.3.2).
+//!
+//! Metrics, against the OpenFOAM grid solutions (mesh S/40, reference-data):
+//! the reattachment length x_r/S, where the bottom-wall shear changes sign
+//! (u sampled one Δx above the wall, [`reattachment`]); the profiles u(y) at
+//! x/S = 2.55, 3.57, 4.80, 7.14 (the paper's Figs. 13 and 17), as relative L2
+//! in units of the reference maximum; the fluid mass from the start to the
+//! end, with the fluid count over time (Figs. 14 and 18).
+//!
+//! A candidate (`registry::candidate_cases`), not yet in the gate: the channel does not yet
+//! keep its flow. Measured at the quick resolution Δx = S/10 (guided
+//! buffers, `sph_boundary::OpenBoundary::guided`): at Re = 389 the mean
+//! velocity downstream of the step falls from 0.355 to 0.045 by t = 160 and
+//! reverses by t = 200 while the inflow level stays above the outflow's; at
+//! Re = 100 it stays at 0.01–0.04 against U_avg = 0.14 up to t = 980, with
+//! a pressure rising from the inflow to the outflow that balances the body
+//! force. The quick tolerances below are the paper-level ones until
+//! a run measures the convergence they must be derived from.
+
+use crate::cases::{run_to_end, smoke_steps, write_rows};
+use crate::figures::{flow_snapshot, line_chart, Axes, Series};
+use crate::metrics::{fluid_mass, reattachment, relative_change, relative_l2, streamwise_velocity};
+use crate::registry::{Case, Check, Level, Outcome};
+use plotters::prelude::SeriesLabelPosition;
+use reference_data::{quoted, step_profile, step_reattachment, StepReynolds, STEP_STATIONS};
+use sph_core::prelude::*;
+use sph_io::{write_atomic, Scene};
+use std::error::Error;
+use std::path::Path;
+
+/// Step height S.
+const STEP: f64 = 4.9;
+/// Inlet channel height h1.
+const INLET: f64 = 5.2;
+/// The top of the snapshot's colour scale, |u|/U_avg: the inlet parabola
+/// peaks at 1.5.
+const SNAPSHOT_TOP: f64 = 1.6;
+/// How far downstream of the step the wall line reaches, in S (the outflow
+/// thresholds stand at 19.9 S and 21.3 S).
+const WALL_LINE: f64 = 18.0;
+/// Samples of the fluid count and mass over a run.
+const HISTORY_SAMPLES: usize = 200;
+
+/// What a level runs and must meet.
+#[derive(Debug, Clone, Copy)]
+struct Settings {
+    /// Δx, or `None` for the scene's own (the paper's).
+    spacing: Option<f64>,
+    /// Largest |x_r/x_r,ref − 1|.
+    reattachment: f64,
+    /// Largest relative L2 of a profile, in units of the reference maximum.
+    profile: f64,
+    /// Largest |M_fluid(end)/M_fluid(0) − 1|.
+    mass: f64,
+}
+
+/// The tolerances at the paper level: x_r/S within 5 % of the grid
+/// solution, every profile within 5 % of its maximum, mass error ≤ 2 %.
+const PAPER: Settings = Settings {
+    spacing: None,
+    reattachment: 0.05,
+    profile: 0.05,
+    mass: 0.02,
+};
+
+/// The quick level: Δx = S/10 (10.6 particles across the inlet channel).
+const QUICK: Settings = Settings {
+    spacing: Some(STEP / 10.0),
+    ..PAPER
+};
+
+/// The step at one Reynolds number.
+pub struct BackwardFacingStep {
+    name: &'static str,
+    description: &'static str,
+    /// The scene file's text (the repository's `scenes/`).
+    scene: &'static str,
+    reynolds: StepReynolds,
+    /// Values quoted in the literature, reported beside the gated checks:
+    /// (metric, value, source).
+    quoted: &'static [(&'static str, f64, &'static str)],
+}
+
+/// Re = 389, the inflow prescribed at the start only (§4.3.1).
+pub static RE389: BackwardFacingStep = BackwardFacingStep {
+    name: "backward-facing-step-re389",
+    description:
+        "Backward-facing step, Re = 389 (§4.3.1): x_r/S, profiles and mass against the grid solution",
+    scene: include_str!("../../../scenes/backward_facing_step_re389.json"),
+    reynolds: StepReynolds::Re389,
+    quoted: &[
+        ("x_r/S", quoted::PAPER_STEP_REATTACHMENT_RE389, "the paper"),
+        (
+            "x_r/S",
+            quoted::ARMALY_STEP_REATTACHMENT_RE389,
+            "Armaly et al. (1983), as the paper quotes it",
+        ),
+        ("mass error", quoted::PAPER_STEP_MASS_ERROR_RE389, "the paper"),
+    ],
+};
+
+/// Re = 100, driven by a body force, the inflow never prescribed (§4.3.2).
+pub static RE100: BackwardFacingStep = BackwardFacingStep {
+    name: "backward-facing-step-re100",
+    description:
+        "Backward-facing step, Re = 100 (§4.3.2): x_r/S, profiles and mass against the grid solution",
+    scene: include_str!("../../../scenes/backward_facing_step_re100.json"),
+    reynolds: StepReynolds::Re100,
+    quoted: &[("mass error", quoted::PAPER_STEP_MASS_ERROR_RE100, "the paper")],
+};
+
+/// One sample of the run's history.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct HistoryRow {
+    /// Time (s).
+    t: f64,
+    /// Fluid particles.
+    fluid: usize,
+    /// Fluid mass (kg/m).
+    fluid_mass: f64,
+}
+
+impl HistoryRow {
+    fn of(sim: &Simulation<2>) -> Self {
+        Self {
+            t: sim.time(),
+            fluid: sim.particles().count(ParticleKind::Fluid),
+            fluid_mass: fluid_mass(sim.particles()),
+        }
+    }
+}
+
+/// A profile at one station x/S: (y/S, u/U_avg of this run, of the grid).
+type Profile = (f64, Vec<(f64, f64, f64)>);
+
+/// The near-wall line: (x/S, u/U_avg) one Δx above the bottom wall.
+type WallLine = Vec<(f64, f64)>;
+
+impl BackwardFacingStep {
+    fn settings(level: Level) -> Settings {
+        match level {
+            Level::Quick => QUICK,
+            Level::Paper => PAPER,
+        }
+    }
+
+    /// The case's scene at `level`'s resolution.
+    pub fn scene(&self, level: Level) -> Result<Scene, Box<dyn Error>> {
+        let scene = Scene::from_json(self.scene, self.name)?;
+        Ok(match Self::settings(level).spacing {
+            Some(dx) => scene.with_particle_spacing(dx),
+            None => scene,
+        })
+    }
+
+    /// U_avg = Re ν / (2 h1), the mean inlet velocity of Armaly's Re.
+    fn mean_inlet_velocity(&self, parameters: &Parameters<2>) -> f64 {
+        let nu = parameters.dynamic_viscosity / parameters.reference_density;
+        self.reynolds.value() * nu / (2.0 * INLET)
+    }
+
+    /// The profiles at the stations, written to `profiles.csv`.
+    fn profiles(&self, sim: &Simulation<2>, u_avg: f64, out: &Path) -> Result<Vec<Profile>, Box<dyn Error>> {
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(["x_over_S", "y_over_S", "u_over_Uavg_sph", "u_over_Uavg_grid"])?;
+        let mut profiles = Vec::new();
+        for station in STEP_STATIONS {
+            let grid = step_profile(self.reynolds, station);
+            let points: Vec<Vector<2>> = grid
+                .iter()
+                .map(|g| Vector::<2>::new(station * STEP, g.y_over_s * STEP))
+                .collect();
+            let u = streamwise_velocity(sim, &points)?;
+            let rows: Vec<_> = grid
+                .iter()
+                .zip(u)
+                .map(|(g, u)| (g.y_over_s, u / u_avg, g.u_over_u_avg))
+                .collect();
+            for r in &rows {
+                csv.serialize((station, r.0, r.1, r.2))?;
+            }
+            profiles.push((station, rows));
+        }
+        write_atomic(&out.join("profiles.csv"), &csv.into_inner()?)?;
+        Ok(profiles)
+    }
+
+    /// u/U_avg one Δx above the bottom wall, every Δx/2 from the step face
+    /// to [`WALL_LINE`] S, written to `wall.csv`.
+    fn wall_line(&self, sim: &Simulation<2>, u_avg: f64, out: &Path) -> Result<WallLine, Box<dyn Error>> {
+        let dx = sim.parameters().particle_spacing;
+        let count = (WALL_LINE * STEP / (0.5 * dx)) as usize;
+        let points: Vec<Vector<2>> = (0..=count)
+            .map(|k| Vector::<2>::new(k as f64 * 0.5 * dx, dx))
+            .collect();
+        let u = streamwise_velocity(sim, &points)?;
+        let line: WallLine = points
+            .iter()
+            .zip(u)
+            .map(|(p, u)| (p.x / STEP, u / u_avg))
+            .collect();
+        let mut csv = csv::Writer::from_writer(Vec::new());
+        csv.write_record(["x_over_S", "u_over_Uavg"])?;
+        for row in &line {
+            csv.serialize(row)?;
+        }
+        write_atomic(&out.join("wall.csv"), &csv.into_inner()?)?;
+        Ok(line)
+    }
+
+    fn checks(
+        &self,
+        lv: Settings,
+        xr: Option<f64>,
+        profiles: &[Profile],
+        history: &[HistoryRow],
+    ) -> Vec<Check> {
+        let grid = "OpenFOAM, mesh S/40 (reference-data)";
+        let reference = step_reattachment(self.reynolds).xr_over_s;
+        let xr = xr.unwrap_or(f64::NAN);
+        let mut checks = vec![Check::new(
+            "x_r/S / reference − 1 (bottom-wall shear sign change)",
+            xr / reference - 1.0,
+            0.0,
+            lv.reattachment,
+            grid,
+        )];
+        for (station, rows) in profiles {
+            let (u, exact): (Vec<f64>, Vec<f64>) = rows.iter().map(|r| (r.1, r.2)).unzip();
+            let scale = exact.iter().copied().fold(0.0, f64::max);
+            checks.push(Check::new(
+                &format!("profile at x/S = {station:.2}: relative L2 / max u_ref"),
+                relative_l2(&u, &exact, scale),
+                0.0,
+                lv.profile,
+                grid,
+            ));
+        }
+        let (first, last) = (history[0], history[history.len() - 1]);
+        let mass = relative_change(last.fluid_mass, first.fluid_mass);
+        checks.push(Check::new(
+            "|M_fluid(end)/M_fluid(0) − 1|",
+            mass,
+            0.0,
+            lv.mass,
+            "mass bookkeeping",
+        ));
+        checks.push(Check::reported("x_r/S", xr, reference, grid));
+        for &(metric, value, source) in self.quoted {
+            let measured = if metric == "x_r/S" { xr } else { mass };
+            checks.push(Check::reported(metric, measured, value, source));
+        }
+        checks
+    }
+
+    fn figures(
+        &self,
+        out: &Path,
+        sim: &Simulation<2>,
+        u_avg: f64,
+        (profiles, wall, history): (&[Profile], &WallLine, &[HistoryRow]),
+    ) -> Result<Vec<String>, Box<dyn Error>> {
+        let mut figures = Vec::new();
+        for (station, rows) in profiles {
+            let file = format!("profile_x{station:.2}.png");
+            line_chart(
+                &out.join(&file),
+                Axes {
+                    title: &format!("{}: u(y) at x/S = {station:.2}", self.name),
+                    x: "u / U_avg",
+                    y: "y / S",
+                    legend: SeriesLabelPosition::UpperLeft,
+                },
+                &[
+                    Series::line("this solver", rows.iter().map(|r| (r.1, r.0)).collect()),
+                    Series::points("OpenFOAM S/40", rows.iter().map(|r| (r.2, r.0)).collect()),
+                ],
+            )?;
+            figures.push(file);
+        }
+        line_chart(
+            &out.join("wall.png"),
+            Axes {
+                title: &format!("{}: u one Δx above the bottom wall", self.name),
+                x: "x / S",
+                y: "u / U_avg",
+                legend: SeriesLabelPosition::LowerRight,
+            },
+            &[Series::line("this solver", wall.clone())],
+        )?;
+        line_chart(
+            &out.join("count.png"),
+            Axes {
+                title: &format!("{}: fluid particles", self.name),
+                x: "t (s)",
+                y: "N_fluid",
+                legend: SeriesLabelPosition::LowerRight,
+            },
+            &[Series::line(
+                "fluid particles",
+                history.iter().map(|r| (r.t, r.fluid as f64)).collect(),
+            )],
+        )?;
+        flow_snapshot(
+            &out.join("snapshot.png"),
+            &format!("{}: t = {:.0} s (x/S, y/S)", self.name, sim.time()),
+            sim.particles(),
+            (STEP, u_avg),
+            SNAPSHOT_TOP,
+        )?;
+        figures.extend(["wall.png", "count.png", "snapshot.png"].map(String::from));
+        Ok(figures)
+    }
+}
+
+impl Case for BackwardFacingStep {
+    fn name(&self) -> &'static str {
+        self.name
+    }
+
+    fn description(&self) -> &'static str {
+        self.description
+    }
+
+    fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn Error>> {
+        let lv = Self::settings(level);
+        let scene = self.scene(level)?;
+        let u_avg = self.mean_inlet_velocity(&scene.parameters);
+        let end = scene.run.end_time;
+        let mut sim = scene.build()?.simulation;
+        let mut history = vec![HistoryRow::of(&sim)];
+        let interval = end / HISTORY_SAMPLES as f64;
+        let label = format!("{} Δx = {:.3}", self.name, sim.parameters().particle_spacing);
+        let cost = run_to_end(&mut sim, end, &label, |sim| {
+            if sim.time() >= history.len() as f64 * interval * (1.0 - 1e-12) {
+                history.push(HistoryRow::of(sim));
+            }
+            Ok(())
+        })?;
+        std::fs::create_dir_all(out)?;
+        write_rows(&out.join("history.csv"), &history)?;
+        let profiles = self.profiles(&sim, u_avg, out)?;
+        let wall = self.wall_line(&sim, u_avg, out)?;
+        let (xs, u): (Vec<f64>, Vec<f64>) = wall.iter().copied().unzip();
+        // Bridged over a quarter step height: a sample near zero inside the
+        // bubble does not split it; the corner eddy ends by x/S ≈ 0.5.
+        let xr = reattachment(&xs, &u, 0.25);
+        let figures = self.figures(out, &sim, u_avg, (&profiles, &wall, &history))?;
+        Ok(Outcome {
+            checks: self.checks(lv, xr, &profiles, &history),
+            cost,
+            figures,
+        })
+    }
+
+    fn smoke(&self) -> Result<(), Box<dyn Error>> {
+        smoke_steps(self.scene(Level::Quick)?.build()?.simulation)
+    }
+}
