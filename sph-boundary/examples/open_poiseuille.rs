@@ -62,6 +62,7 @@ fn main() {
         },
         shifting: args.get(3).is_none_or(|v| v != "noshift"),
         guided: args.get(4).is_some_and(|v| v == "guided"),
+        non_reflecting: None,
     };
     let (mut sim, inflow, outflow) = open_channel(&settings);
     let count0 = sim.particles().count(ParticleKind::Fluid);

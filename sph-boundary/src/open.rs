@@ -94,7 +94,7 @@ impl<const D: usize, T> Prescription<D, T> {
 /// acoustic waves that reach it leave the domain instead of bouncing back,
 /// and the slow flow sees the far-field pressure p∞.
 ///
-/// Before every step the buffer's pressure level is set to
+/// Before every step the buffer's pressure at its threshold is set to
 /// p_b = p∞ + ρ0 c0 (ū_n − ũ_n), with ū_n the mean of u·n over the fluid
 /// within R upstream of the threshold (the plane part of the flow arriving
 /// at it) and ũ_n that mean relaxed over `relaxation_time` τ,
@@ -113,6 +113,17 @@ impl<const D: usize, T> Prescription<D, T> {
 /// - The fluid upstream of the threshold, not the buffer: the buffer's
 ///   particles get their pressure level from here, so their own velocity
 ///   lags a wave that has reached the threshold.
+/// - The level at the threshold, not the buffer's mean: the pressures are
+///   shifted so that their least-squares line p(s) across the buffer meets
+///   p_b at s = 0. A buffer in a duct carries the pressure gradient that
+///   pushes it against its walls' friction; with the mean set to p_b the
+///   fluid at each threshold sat about half that gradient times R off the
+///   level, and a pressure-driven channel 20 particles across (levels 2400
+///   and 0 Pa, Re 10) ran 13 % slow (profile error 13 %); at the threshold,
+///   0.9–1.7 % after 3–5 flow-through times. The offset of the mean from
+///   the intercept is relaxed over τ (from 0 at the start): the intercept of
+///   a buffer a few columns deep is noisy, and unrelaxed it sent the step at
+///   Re 389 (Δx = S/10) unstable at step 68.
 /// - The level, not each particle's pressure: every buffer particle's
 ///   evolved pressure is shifted by the same amount so that their mean is
 ///   p_b. Held at one value, the buffer's particles do not compress as they
@@ -261,6 +272,9 @@ pub struct OpenBoundary<const D: usize> {
     non_reflecting: Option<NonReflecting>,
     /// ũ_n, the relaxed mean normal velocity of the non-reflecting pressure.
     relaxed_velocity: Option<f64>,
+    /// The relaxed offset of the buffer's mean pressure from its pressure at
+    /// the threshold ([`NonReflecting`]).
+    relaxed_offset: Option<f64>,
     /// (velocity, pressure) of each frozen particle, by id.
     frozen: BTreeMap<u64, (Vector<D>, f64)>,
     /// Slots of the buffer's particles at the current rate evaluation.
@@ -297,6 +311,7 @@ impl<const D: usize> OpenBoundary<D> {
             pressure: Prescription::Evolved,
             non_reflecting: None,
             relaxed_velocity: None,
+            relaxed_offset: None,
             frozen: BTreeMap::new(),
             slots: Vec::new(),
             images: BTreeMap::new(),
@@ -601,13 +616,37 @@ impl<const D: usize> OpenBoundary<D> {
         if self.slots.is_empty() {
             return;
         }
-        let current =
-            self.slots.iter().map(|&i| particles.pressure[i]).sum::<f64>() / self.slots.len() as f64;
+        let current = self.threshold_pressure(particles, ctx.dt, c.relaxation_time);
         for &i in &self.slots {
             let p = particles.pressure[i] + target - current;
             particles.pressure[i] = p;
             particles.density[i] = ctx.eos.density(p);
         }
+    }
+
+    /// The buffer's pressure at its threshold: the mean pressure of its
+    /// particles less the offset of that mean from the intercept at s = 0 of
+    /// their least-squares line p(s), relaxed over `relaxation_time`
+    /// (starting from 0; [`NonReflecting`]).
+    fn threshold_pressure(&mut self, particles: &Particles<D>, dt: f64, relaxation_time: f64) -> f64 {
+        let n = self.slots.len() as f64;
+        let s_of = |i: usize| self.threshold.signed_distance(&particles.position[i]);
+        let (s_sum, p_sum) = self
+            .slots
+            .iter()
+            .fold((0.0, 0.0), |(a, b), &i| (a + s_of(i), b + particles.pressure[i]));
+        let (s_mean, p_mean) = (s_sum / n, p_sum / n);
+        let (sp, ss) = self.slots.iter().fold((0.0, 0.0), |(a, b), &i| {
+            let ds = s_of(i) - s_mean;
+            (a + ds * (particles.pressure[i] - p_mean), b + ds * ds)
+        });
+        let offset = if ss > 0.0 { sp / ss * s_mean } else { 0.0 };
+        let relaxed = match self.relaxed_offset {
+            None => 0.0,
+            Some(o) => o + (offset - o) * (dt / relaxation_time).min(1.0),
+        };
+        self.relaxed_offset = Some(relaxed);
+        p_mean - relaxed
     }
 
     /// A buffer narrower than the kernel support R = κh leaves the first fluid
@@ -757,6 +796,8 @@ struct OpenState<const D: usize> {
     started: bool,
     #[serde(default)]
     relaxed_velocity: Option<f64>,
+    #[serde(default)]
+    relaxed_offset: Option<f64>,
 }
 
 impl<const D: usize> Boundary<D> for OpenBoundary<D> {
@@ -771,6 +812,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             totals: self.totals,
             started: self.started,
             relaxed_velocity: self.relaxed_velocity,
+            relaxed_offset: self.relaxed_offset,
         };
         serde_json::to_value(state).expect("an open boundary's state serializes")
     }
@@ -786,6 +828,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         self.totals = state.totals;
         self.started = state.started;
         self.relaxed_velocity = state.relaxed_velocity;
+        self.relaxed_offset = state.relaxed_offset;
         Ok(())
     }
 

@@ -31,6 +31,7 @@ fn fed_channel() -> (Simulation<2>, BufferLog, BufferLog) {
         walls: WallCondition::NoSlip,
         shifting: true,
         guided: false,
+        non_reflecting: None,
     })
 }
 

@@ -15,7 +15,7 @@
 //! channel): this channel then drained slowly, 2.3 % of its particles and a
 //! profile error of 2.8 % after 10 flow-through times (`open_poiseuille`
 //! example, mode `zero-gradient`), while it holds both within 0.4 % here.
-//! Measured: profile 0.315 %, count −0.33 %.
+//! Measured: profile 0.316 %, count −0.50 %.
 //!
 //! The same channel started from rest with its inflow evolved (velocity and
 //! pressure, as the body-driven backward-facing step of the paper's §4.3.2)
@@ -38,41 +38,86 @@ fn parabola(y: f64, _t: f64) -> f64 {
 
 #[test]
 fn poiseuille_flow_between_an_inflow_and_an_outflow_stays_within_1_percent() {
-    check_after_ten_flow_through_times(|y| parabola(y, 0.0), Some(parabola), Some(0.0), false);
+    check_after_ten_flow_through_times(Settings {
+        initial_velocity: |y| parabola(y, 0.0),
+        inflow_velocity: Some(parabola),
+        inflow_pressure: Some(0.0),
+        ..body_driven()
+    });
 }
 
 #[test]
 fn poiseuille_flow_fed_by_an_evolved_inflow_develops_from_rest_within_1_percent() {
-    check_after_ten_flow_through_times(|_| 0.0, None, None, true);
+    check_after_ten_flow_through_times(Settings {
+        guided: true,
+        ..body_driven()
+    });
 }
 
-/// Runs the channel (20 across, Re 10) for 10 flow-through times from
-/// `initial_velocity` with the inflow's velocity and pressure prescriptions
-/// (evolved where `None`), its buffers `guided` or not, and checks the
-/// middle profile and the fluid count.
-fn check_after_ten_flow_through_times(
-    initial_velocity: fn(f64) -> f64,
-    inflow_velocity: Option<fn(f64, f64) -> f64>,
-    inflow_pressure: Option<f64>,
-    guided: bool,
-) {
-    let (across, nu) = (20, 0.1);
-    let (mut sim, _, _) = open_channel(&Settings {
-        across,
-        viscosity: nu,
+/// The channel of the module doc from rest, its inflow evolved, its outflow
+/// holding p = 0, its buffers not guided.
+fn body_driven() -> Settings {
+    Settings {
+        across: 20,
+        viscosity: 0.1,
         velocity_scale: 1.0,
         body_force: |_| 0.8,
-        initial_velocity,
-        inflow_velocity,
-        inflow_pressure,
+        initial_velocity: |_| 0.0,
+        inflow_velocity: None,
+        inflow_pressure: None,
         outflow_pressure: Some(0.0),
         walls: WallCondition::NoSlip,
         shifting: true,
-        guided,
-    });
+        guided: false,
+        non_reflecting: None,
+    }
+}
+
+/// Runs `settings` for 10 flow-through times and checks the middle profile
+/// and the fluid count.
+fn check_after_ten_flow_through_times(settings: Settings) {
+    let (error, count) = middle_profile_after(&settings, 10.0);
+    assert!(error < 0.01, "profile off by {:.3} %", 100.0 * error);
+    assert!(
+        count.abs() < 0.01,
+        "fluid count changed by {:+.2} %",
+        100.0 * count
+    );
+}
+
+/// Driven by pressure alone: the inflow's level 8μu_max L/H² = 2400 Pa above
+/// the outflow's 0, both non-reflecting (τ = 1 s), the inflow velocity
+/// evolved, both buffers guided, from the parabola. The levels are the
+/// pressures at the thresholds (`NonReflecting`), so the gradient between
+/// them is the parabola's. Tolerance 3 %: at c0 = 10 u_max the fluid is
+/// 2.4 % denser at the inflow than at the outflow, and its velocity varies
+/// by as much along the channel, on top of the 0.3 % of the held channel.
+/// Measured: profile 1.71 %, fluid count −3.7 % after 5 flow-through times
+/// (the count: the lattice the fluid starts on is at ρ0, the inflow's
+/// level compresses it); 13 % with the level set as the buffers' mean.
+#[test]
+fn poiseuille_flow_between_two_non_reflecting_levels_is_within_3_percent() {
+    let settings = Settings {
+        body_force: |_| 0.0,
+        initial_velocity: |y| parabola(y, 0.0),
+        inflow_pressure: Some(8.0 * 0.1 * 1000.0 * LENGTH / (HEIGHT * HEIGHT)),
+        guided: true,
+        non_reflecting: Some(1.0),
+        ..body_driven()
+    };
+    let (error, _) = middle_profile_after(&settings, 5.0);
+    assert!(error < 0.03, "profile off by {:.3} %", 100.0 * error);
+}
+
+/// The relative L2 error of the middle profile against the parabola and
+/// the relative change of the fluid count after `flow_throughs`
+/// flow-through times of `settings`.
+fn middle_profile_after(settings: &Settings, flow_throughs: f64) -> (f64, f64) {
+    let across = settings.across;
+    let (mut sim, _, _) = open_channel(settings);
     let count0 = sim.particles().count(ParticleKind::Fluid) as f64;
     let flow_through = LENGTH / (2.0 / 3.0);
-    while sim.time() < 10.0 * flow_through {
+    while sim.time() < flow_throughs * flow_through {
         sim.step().expect("the open channel runs");
     }
     let p = sim.particles();
@@ -88,14 +133,9 @@ fn check_after_ten_flow_through_times(
     let error = relative_l2(&middle, |y| parabola(y, 0.0));
     let count = p.count(ParticleKind::Fluid) as f64 / count0 - 1.0;
     println!(
-        "open Poiseuille after 10 flow-through times: profile {:.3} %, fluid count {:+.2} %",
+        "open Poiseuille after {flow_throughs} flow-through times: profile {:.3} %, fluid count {:+.2} %",
         100.0 * error,
         100.0 * count
     );
-    assert!(error < 0.01, "profile off by {:.3} %", 100.0 * error);
-    assert!(
-        count.abs() < 0.01,
-        "fluid count changed by {:+.2} %",
-        100.0 * count
-    );
+    (error, count)
 }

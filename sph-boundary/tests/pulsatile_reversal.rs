@@ -57,6 +57,7 @@ fn pulsatile_flow_reversing_through_open_boundaries_follows_womersley() {
         walls: WallCondition::NoSlip,
         shifting: true,
         guided: false,
+        non_reflecting: None,
     });
     let period = 2.0 * std::f64::consts::PI / OMEGA;
     let dx = HEIGHT / across as f64;

@@ -2,7 +2,7 @@
 //! and an outflow buffer downstream, not periodic: the open-boundary scenes.
 
 use super::{attach_buffers, channel_buffers, lattice_fluid, simulation, WallSpec};
-use sph_boundary::{BufferLog, Prescription, WallCondition};
+use sph_boundary::{BufferLog, NonReflecting, OpenBoundary, Prescription, WallCondition};
 use sph_core::prelude::*;
 use sph_geometry::{Aabb, AxisBox, Point};
 
@@ -35,6 +35,9 @@ pub struct Settings {
     pub shifting: bool,
     /// Whether both buffers are guided (`OpenBoundary::guided`).
     pub guided: bool,
+    /// With a relaxation time τ, the inflow and outflow pressures are
+    /// non-reflecting levels (`NonReflecting`) instead of held values.
+    pub non_reflecting: Option<f64>,
 }
 
 fn plate(y0: f64, y1: f64, reach: f64) -> Box<AxisBox<2>> {
@@ -94,12 +97,16 @@ pub fn open_channel(settings: &Settings) -> (Simulation<2>, BufferLog, BufferLog
             Vector::<2>::new(profile(x.y, t), 0.0)
         })));
     }
-    if let Some(p) = settings.inflow_pressure {
-        inflow = inflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
-    }
-    if let Some(p) = settings.outflow_pressure {
-        outflow = outflow.pressure(Prescription::Prescribed(Box::new(move |_, _| p)));
-    }
+    let pressure = |buffer: OpenBoundary<2>, p: Option<f64>| match (p, settings.non_reflecting) {
+        (None, _) => buffer,
+        (Some(p), None) => buffer.pressure(Prescription::Prescribed(Box::new(move |_, _| p))),
+        (Some(p), Some(tau)) => buffer.non_reflecting(NonReflecting {
+            pressure: p,
+            relaxation_time: tau,
+        }),
+    };
+    inflow = pressure(inflow, settings.inflow_pressure);
+    outflow = pressure(outflow, settings.outflow_pressure);
     if settings.guided {
         (inflow, outflow) = (inflow.guided(), outflow.guided());
     }
