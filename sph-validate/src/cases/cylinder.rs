@@ -14,9 +14,12 @@
 //! C_L is the channel's transverse acoustic mode (period 0.85 D/U, the
 //! 2·8D/c0 of the channel; ±8 unsmoothed, ±1.6 over a running mean of one
 //! D/U) and the mean C_D is 0.82 against the grid's 1.49. D/Δx = 20 costs
-//! about 25 min to tU/D = 40 at the present throughput. (What stopped the
-//! channel before is in the docs of `sph_boundary::NonReflecting` and
-//! `OpenBoundary`'s far end.)
+//! about 25 min to tU/D = 40 at the present throughput. Since the
+//! non-reflecting level is set at the threshold (not as the buffer's mean)
+//! the same run stops at tU/D = 27 (step 3601): an outflow particle at the
+//! far end, 0.27Δx inside the top wall. (What stopped the channel before is
+//! in the docs of `sph_boundary::NonReflecting` and `OpenBoundary`'s far
+//! end.)
 
 use crate::cases::{run_to_end, smoke_steps};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
