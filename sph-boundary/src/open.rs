@@ -125,9 +125,10 @@ impl<const D: usize, T> Prescription<D, T> {
 ///   a buffer a few columns deep is noisy, and unrelaxed it sent the step at
 ///   Re 389 (Δx = S/10) unstable at step 68.
 /// - The level, not each particle's pressure: every buffer particle's
-///   evolved pressure is shifted by the same amount so that their mean is
-///   p_b. Held at one value, the buffer's particles do not compress as they
-///   approach a wall, the wall does not push them back, and they enter it:
+///   evolved pressure is shifted by the same amount (so that their line
+///   meets p_b at the threshold, above). Held at one value, the buffer's
+///   particles do not compress as they approach a wall, the wall does not
+///   push them back, and they enter it:
 ///   the cylinder channel's outflow particles drifted at v = −0.26U into
 ///   the free-slip walls at the far end and stopped every run by tU/D ≈ 9,
 ///   with the level held by this condition or prescribed (p = p_b).
@@ -143,6 +144,16 @@ pub struct NonReflecting {
     pub pressure: f64,
     /// The relaxation time τ of the mean normal velocity (s).
     pub relaxation_time: f64,
+}
+
+/// One step of a first-order relaxation towards `value` by the fraction
+/// `rate` = Δt/τ (at most all the way), from `previous`, or from `start`
+/// on the first step.
+fn relax(previous: Option<f64>, start: f64, value: f64, rate: f64) -> f64 {
+    match previous {
+        None => start,
+        Some(x) => x + (value - x) * rate.min(1.0),
+    }
 }
 
 /// The threshold between the fluid and a buffer: a line (2D) or plane (3D).
@@ -606,10 +617,7 @@ impl<const D: usize> OpenBoundary<D> {
             return;
         }
         let mean = sum / count as f64;
-        let relaxed = match self.relaxed_velocity {
-            None => mean,
-            Some(u) => u + (mean - u) * (ctx.dt / c.relaxation_time).min(1.0),
-        };
+        let relaxed = relax(self.relaxed_velocity, mean, mean, ctx.dt / c.relaxation_time);
         self.relaxed_velocity = Some(relaxed);
         let prm = ctx.parameters;
         let target = c.pressure + prm.reference_density * prm.sound_speed * (mean - relaxed);
@@ -641,10 +649,7 @@ impl<const D: usize> OpenBoundary<D> {
             (a + ds * (particles.pressure[i] - p_mean), b + ds * ds)
         });
         let offset = if ss > 0.0 { sp / ss * s_mean } else { 0.0 };
-        let relaxed = match self.relaxed_offset {
-            None => 0.0,
-            Some(o) => o + (offset - o) * (dt / relaxation_time).min(1.0),
-        };
+        let relaxed = relax(self.relaxed_offset, 0.0, offset, dt / relaxation_time);
         self.relaxed_offset = Some(relaxed);
         p_mean - relaxed
     }
@@ -721,11 +726,11 @@ impl<const D: usize> OpenBoundary<D> {
                 .arrivals
                 .iter_mut()
                 .find(|a| a.is_some_and(|a| (a - x).norm() < 0.5 * spacing));
-            let past = self.threshold.signed_distance(&x) > self.width;
+            let beyond = self.threshold.signed_distance(&x) - self.width;
             if let Some(a) = arrived.filter(|_| leaving) {
                 *a = None;
                 doomed.push(i);
-            } else if self.threshold.signed_distance(&x) > self.width + 0.5 * spacing || (past && !leaving) {
+            } else if beyond > 0.5 * spacing || (beyond > 0.0 && !leaving) {
                 doomed.push(i);
             }
         }

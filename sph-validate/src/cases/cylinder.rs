@@ -21,14 +21,14 @@
 //! in the docs of `sph_boundary::NonReflecting` and `OpenBoundary`'s far
 //! end.)
 
-use crate::cases::{run_to_end, smoke_steps};
+use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::shedding;
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::{cylinder_history, cylinder_statistics, quoted, CylinderMesh};
 use sph_core::prelude::*;
-use sph_io::{write_atomic, Scene};
+use sph_io::Scene;
 use std::error::Error;
 use std::path::Path;
 
@@ -123,12 +123,8 @@ impl Case for Cylinder {
             cl.push(c.y);
         }
         std::fs::create_dir_all(out)?;
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        csv.write_record(["t_star", "C_D", "C_L"])?;
-        for k in 0..t.len() {
-            csv.serialize((t[k], cd[k], cl[k]))?;
-        }
-        write_atomic(&out.join("forces.csv"), &csv.into_inner()?)?;
+        let rows = (0..t.len()).map(|k| (t[k], cd[k], cl[k]));
+        write_csv(&out.join("forces.csv"), &["t_star", "C_D", "C_L"], rows)?;
         let figures = figures(out, &sim, &t, &cd, &cl)?;
         let reference = cylinder_statistics(CylinderMesh::M2);
         let s = shedding(&t, &cd, &cl, lv.window_start, 0.25)?;

@@ -36,10 +36,17 @@ pub fn run_to_end(
     ))
 }
 
-/// Writes `rows` as a CSV file with a header from their field names
-/// (atomically).
-pub fn write_rows<T: serde::Serialize>(path: &std::path::Path, rows: &[T]) -> Result<(), Box<dyn Error>> {
+/// Writes `rows` as a CSV file (atomically), headed by `header`, or by the
+/// rows' field names where `header` is empty (rows that are structs).
+pub fn write_csv<T: serde::Serialize>(
+    path: &std::path::Path,
+    header: &[&str],
+    rows: impl IntoIterator<Item = T>,
+) -> Result<(), Box<dyn Error>> {
     let mut csv = csv::Writer::from_writer(Vec::new());
+    if !header.is_empty() {
+        csv.write_record(header)?;
+    }
     for row in rows {
         csv.serialize(row)?;
     }

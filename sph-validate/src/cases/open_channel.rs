@@ -14,14 +14,14 @@
 //! resolution, so that the levels measure the same quantity. The profiles
 //! are sampled at 16 bin centres.
 
-use crate::cases::{run_to_end, smoke_steps, write_rows};
+use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::quoted;
 use sph_core::prelude::*;
-use sph_io::{write_atomic, Scene};
+use sph_io::Scene;
 use std::error::Error;
 use std::path::Path;
 
@@ -217,7 +217,7 @@ impl Case for OpenChannel {
             Ok(())
         })?;
         std::fs::create_dir_all(out)?;
-        write_rows(&out.join("history.csv"), &history)?;
+        write_csv(&out.join("history.csv"), &[], &history)?;
         let profiles = self.profiles(&sim, &flow, out)?;
         let figures = self.figures(out, &sim, &flow, &history, &profiles)?;
         Ok(Outcome {
@@ -238,8 +238,6 @@ type Profile = (f64, Vec<(f64, f64, f64)>);
 impl OpenChannel {
     /// The profiles at x = 0, H, 2H, written to `profiles.csv`.
     fn profiles(&self, sim: &Simulation<2>, flow: &Flow, out: &Path) -> Result<Vec<Profile>, Box<dyn Error>> {
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        csv.write_record(["x_over_H", "y_over_H", "u_sph", "u_exact"])?;
         let mut profiles = Vec::new();
         for station in [0.0, DEPTH, LENGTH] {
             let points = vertical_line(station, 0.0, DEPTH, PROFILE_POINTS);
@@ -249,12 +247,16 @@ impl OpenChannel {
                 .zip(u)
                 .map(|(p, u)| (p.y, u, flow.velocity(p.y)))
                 .collect();
-            for r in &rows {
-                csv.serialize((station / DEPTH, r.0 / DEPTH, r.1, r.2))?;
-            }
             profiles.push((station, rows));
         }
-        write_atomic(&out.join("profiles.csv"), &csv.into_inner()?)?;
+        let table = profiles
+            .iter()
+            .flat_map(|(x, rows)| rows.iter().map(move |r| (x / DEPTH, r.0 / DEPTH, r.1, r.2)));
+        write_csv(
+            &out.join("profiles.csv"),
+            &["x_over_H", "y_over_H", "u_sph", "u_exact"],
+            table,
+        )?;
         Ok(profiles)
     }
 

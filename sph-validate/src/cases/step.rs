@@ -29,14 +29,14 @@
 //! flux. The quick tolerances below are the paper-level ones until
 //! a run measures the convergence they must be derived from.
 
-use crate::cases::{run_to_end, smoke_steps, write_rows};
+use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{fluid_mass, reattachment, relative_change, relative_l2, streamwise_velocity};
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::{quoted, step_profile, step_reattachment, StepReynolds, STEP_STATIONS};
 use sph_core::prelude::*;
-use sph_io::{write_atomic, Scene};
+use sph_io::Scene;
 use std::error::Error;
 use std::path::Path;
 
@@ -173,8 +173,6 @@ impl BackwardFacingStep {
 
     /// The profiles at the stations, written to `profiles.csv`.
     fn profiles(&self, sim: &Simulation<2>, u_avg: f64, out: &Path) -> Result<Vec<Profile>, Box<dyn Error>> {
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        csv.write_record(["x_over_S", "y_over_S", "u_over_Uavg_sph", "u_over_Uavg_grid"])?;
         let mut profiles = Vec::new();
         for station in STEP_STATIONS {
             let grid = step_profile(self.reynolds, station);
@@ -188,12 +186,16 @@ impl BackwardFacingStep {
                 .zip(u)
                 .map(|(g, u)| (g.y_over_s, u / u_avg, g.u_over_u_avg))
                 .collect();
-            for r in &rows {
-                csv.serialize((station, r.0, r.1, r.2))?;
-            }
             profiles.push((station, rows));
         }
-        write_atomic(&out.join("profiles.csv"), &csv.into_inner()?)?;
+        let table = profiles
+            .iter()
+            .flat_map(|(x, rows)| rows.iter().map(move |r| (*x, r.0, r.1, r.2)));
+        write_csv(
+            &out.join("profiles.csv"),
+            &["x_over_S", "y_over_S", "u_over_Uavg_sph", "u_over_Uavg_grid"],
+            table,
+        )?;
         Ok(profiles)
     }
 
@@ -211,12 +213,7 @@ impl BackwardFacingStep {
             .zip(u)
             .map(|(p, u)| (p.x / STEP, u / u_avg))
             .collect();
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        csv.write_record(["x_over_S", "u_over_Uavg"])?;
-        for row in &line {
-            csv.serialize(row)?;
-        }
-        write_atomic(&out.join("wall.csv"), &csv.into_inner()?)?;
+        write_csv(&out.join("wall.csv"), &["x_over_S", "u_over_Uavg"], &line)?;
         Ok(line)
     }
 
@@ -350,7 +347,7 @@ impl Case for BackwardFacingStep {
             Ok(())
         })?;
         std::fs::create_dir_all(out)?;
-        write_rows(&out.join("history.csv"), &history)?;
+        write_csv(&out.join("history.csv"), &[], &history)?;
         let profiles = self.profiles(&sim, u_avg, out)?;
         let wall = self.wall_line(&sim, u_avg, out)?;
         let (xs, u): (Vec<f64>, Vec<f64>) = wall.iter().copied().unzip();

@@ -229,12 +229,12 @@ impl Case for TaylorGreenCase {
         let mut progress = Progress::new(&format!("{} {n}²", self.name()));
         let trace = energy_trace(&case, parameters, 1.0, Some(&mut progress))?;
         progress.finish();
-        let mut csv = csv::Writer::from_writer(Vec::new());
-        csv.write_record(["t", "E_sph_over_E0", "E_exact_over_E0"])?;
-        for k in 0..trace.time.len() {
-            csv.serialize((trace.time[k], trace.sph[k], trace.exact[k]))?;
-        }
-        write_atomic(&out.join("energy.csv"), &csv.into_inner()?)?;
+        let rows = (0..trace.time.len()).map(|k| (trace.time[k], trace.sph[k], trace.exact[k]));
+        super::write_csv(
+            &out.join("energy.csv"),
+            &["t", "E_sph_over_E0", "E_exact_over_E0"],
+            rows,
+        )?;
         Ok(Outcome {
             checks: vec![Check::new(
                 &format!("max |E/E_exact − 1| for t U/L ≤ 1, {n}² particles"),
