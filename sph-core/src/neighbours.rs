@@ -1,8 +1,11 @@
 //! Neighbour search: a dense cell grid built by counting sort, and a flat
 //! (CSR) list of interacting pairs with their kernel values cached.
 //!
-//! The grid has cells of edge ≥ R = κh, so the neighbours of a particle lie in
-//! its own cell and the 3^D cells around it. Cells are numbered row-major and
+//! The grid has cells of edge ≥ R/2 (R = κh), so the neighbours of a particle
+//! lie in the 5^D cells around its own ([`CELLS_PER_SUPPORT`]): in 2D the
+//! stencil covers 6.25R² for the πR² of the support, where cells of edge R
+//! would cover 9R², and 30 % fewer candidates are tested (measured: the
+//! candidate test was two thirds of the search). Cells are numbered row-major and
 //! filled by a counting sort, which also yields the permutation that sorts the
 //! particles by cell ([`CellGrid::order`]): applied to the particle arrays, it
 //! puts neighbours close together in memory. Axes may be periodic: a
@@ -88,8 +91,9 @@ pub enum GridError {
         /// Slot of the particle in the arrays.
         index: usize,
     },
-    /// A periodic axis is shorter than three cells of edge R, so a particle
-    /// would meet the same neighbour through two images.
+    /// A periodic axis is shorter than the stencil of
+    /// 2 [`CELLS_PER_SUPPORT`] + 1 cells of edge R/[`CELLS_PER_SUPPORT`]
+    /// (2.5R), so a particle would meet the same neighbour through two images.
     PeriodTooShort {
         /// The axis.
         axis: usize,
@@ -116,7 +120,7 @@ impl fmt::Display for GridError {
             }
             GridError::PeriodTooShort { axis, period, radius } => write!(
                 f,
-                "periodic axis {axis} has period {period}, less than 3 kernel supports (3 × {radius})"
+                "periodic axis {axis} has period {period}, less than 2.5 kernel supports (2.5 × {radius})"
             ),
             GridError::TooManyCells { cells, particles } => write!(
                 f,
@@ -133,6 +137,13 @@ impl std::error::Error for GridError {}
 /// [`GridError::TooManyCells`]: a channel flow needs about one cell per
 /// 4–10 particles, so 64 is only exceeded by a particle flying off.
 const MAX_CELLS_PER_PARTICLE: usize = 64;
+
+/// Cells per kernel support R along each axis: the stencil reaches this many
+/// cells on either side of a particle's own.
+pub const CELLS_PER_SUPPORT: usize = 2;
+
+/// Cells of the stencil along each axis.
+const STENCIL_WIDTH: usize = 2 * CELLS_PER_SUPPORT + 1;
 
 /// A dense cell grid over the particles' bounding box (or the period, on
 /// periodic axes), filled by counting sort.
@@ -170,7 +181,8 @@ impl<const D: usize> Default for CellGrid<D> {
 }
 
 impl<const D: usize> CellGrid<D> {
-    /// Rebuilds the grid for `positions` with cells of edge at least `radius`.
+    /// Rebuilds the grid for `positions` with cells of edge at least
+    /// `radius` / [`CELLS_PER_SUPPORT`].
     pub fn build(
         &mut self,
         positions: &[Vector<D>],
@@ -220,8 +232,8 @@ impl<const D: usize> CellGrid<D> {
         for d in 0..D {
             if periodicity.periodic[d] {
                 let period = periodicity.upper[d] - periodicity.lower[d];
-                let n = (period / radius).floor() as usize;
-                if n < 3 {
+                let n = (period * CELLS_PER_SUPPORT as f64 / radius).floor() as usize;
+                if n < STENCIL_WIDTH {
                     return Err(GridError::PeriodTooShort {
                         axis: d,
                         period,
@@ -239,9 +251,10 @@ impl<const D: usize> CellGrid<D> {
                 } else {
                     (lo[d], hi[d])
                 };
-                let n = ((b - a) / radius).floor() as usize + 1;
+                let edge = radius / CELLS_PER_SUPPORT as f64;
+                let n = ((b - a) / edge).floor() as usize + 1;
                 self.lower[d] = a;
-                self.cell_size[d] = radius;
+                self.cell_size[d] = edge;
                 self.period[d] = 0.0;
                 self.dims.push(n);
                 self.periodic.push(false);
@@ -309,55 +322,69 @@ impl<const D: usize> CellGrid<D> {
         }
     }
 
-    /// Number of particles in the cells around `cell` (including it).
-    fn stencil_population(&self, cell: u32) -> usize {
-        let mut total = 0;
-        self.for_each_stencil_cell(cell, |range, _| total += range.len());
-        total
-    }
-
-    /// Calls `visit(j, shift)` for every particle slot j in the cells around
-    /// `cell` (including it), where `shift` is the periodic image offset to add
-    /// to r_j for the separation to be the minimum image.
+    /// Calls `visit(range, shift)` for the cells around `cell` (including
+    /// it), with the range of `order` they hold and their periodic image
+    /// offset. Cells that follow each other along axis 0 with the same offset
+    /// are one contiguous run of `order` and are visited as one range (a
+    /// stencil row is one range unless it wraps a period), in the order of
+    /// the cells: axis 0 fastest.
     #[inline]
-    fn for_each_candidate(&self, cell: u32, mut visit: impl FnMut(u32, &Vector<D>)) {
-        self.for_each_stencil_cell(cell, |range, shift| {
-            for &j in &self.order[range] {
-                visit(j, shift);
-            }
-        });
-    }
-
-    /// Calls `visit(range, shift)` for each of the 3^D cells around `cell`
-    /// that exist, with the range of `order` it holds and its periodic image offset.
-    #[inline]
-    fn for_each_stencil_cell(&self, cell: u32, mut visit: impl FnMut(std::ops::Range<usize>, &Vector<D>)) {
+    fn for_each_stencil_run(&self, cell: u32, mut visit: impl FnMut(std::ops::Range<usize>, &Vector<D>)) {
         let coord: [usize; D] = std::array::from_fn(|d| (cell as usize / self.strides[d]) % self.dims[d]);
-        'stencil: for o in 0..3usize.pow(D as u32) {
-            let mut flat = 0;
+        'row: for o in 0..STENCIL_WIDTH.pow(D as u32 - 1) {
+            let mut row = 0;
             let mut shift = Vector::<D>::zeros();
             let mut code = o;
-            for d in 0..D {
-                let k = coord[d] as isize + (code % 3) as isize - 1;
-                code /= 3;
-                let n = self.dims[d] as isize;
-                let wrapped = if (0..n).contains(&k) {
-                    k
-                } else if !self.periodic[d] {
-                    continue 'stencil;
-                } else if k < 0 {
-                    shift[d] = -self.period[d];
-                    k + n
-                } else {
-                    shift[d] = self.period[d];
-                    k - n
-                };
-                flat += wrapped as usize * self.strides[d];
+            for d in 1..D {
+                let offset = (code % STENCIL_WIDTH) as isize - CELLS_PER_SUPPORT as isize;
+                code /= STENCIL_WIDTH;
+                match self.neighbour_cell(d, coord[d], offset) {
+                    Some((k, image)) => {
+                        row += k * self.strides[d];
+                        shift[d] = image;
+                    }
+                    None => continue 'row,
+                }
             }
-            visit(
-                self.cell_start[flat] as usize..self.cell_start[flat + 1] as usize,
-                &shift,
-            );
+            let mut run: Option<(usize, usize, f64)> = None;
+            let reach = CELLS_PER_SUPPORT as isize;
+            for offset in -reach..=reach {
+                let Some((k, image)) = self.neighbour_cell(0, coord[0], offset) else {
+                    continue;
+                };
+                let (first, last) = (self.cell_start[row + k], self.cell_start[row + k + 1]);
+                run = match run {
+                    Some((a, b, s)) if b == first as usize && s == image => Some((a, last as usize, s)),
+                    Some((a, b, s)) => {
+                        shift[0] = s;
+                        visit(a..b, &shift);
+                        Some((first as usize, last as usize, image))
+                    }
+                    None => Some((first as usize, last as usize, image)),
+                };
+            }
+            if let Some((a, b, s)) = run {
+                shift[0] = s;
+                visit(a..b, &shift);
+            }
+        }
+    }
+
+    /// The cell `offset` (at most [`CELLS_PER_SUPPORT`]) away from cell coordinate `k` along
+    /// axis `d`, with the periodic image offset to add to its positions; none
+    /// past a non-periodic end.
+    #[inline(always)]
+    fn neighbour_cell(&self, d: usize, k: usize, offset: isize) -> Option<(usize, f64)> {
+        let k = k as isize + offset;
+        let n = self.dims[d] as isize;
+        if (0..n).contains(&k) {
+            Some((k as usize, 0.0))
+        } else if !self.periodic[d] {
+            None
+        } else if k < 0 {
+            Some(((k + n) as usize, -self.period[d]))
+        } else {
+            Some(((k - n) as usize, self.period[d]))
         }
     }
 }
@@ -445,7 +472,7 @@ const BLOCK: usize = 256;
 
 impl<const D: usize> NeighbourList<D> {
     /// Rebuilds the list for `positions` from a grid built on the same
-    /// positions with cells of edge ≥ R.
+    /// positions with cells of edge ≥ R/[`CELLS_PER_SUPPORT`].
     pub fn build<K: Kernel>(
         &mut self,
         grid: &CellGrid<D>,
@@ -502,8 +529,8 @@ impl<const D: usize> Block<D> {
     /// Scans the stencil of every particle `first..end` and stores its pairs.
     ///
     /// The scan first packs the stencil particles within R into `scratch`
-    /// without a branch (the slot advances only for those within R; about two
-    /// thirds of a 3^D stencil lie outside the support, and a branch on them
+    /// without a branch (the slot advances only for those within R; about half
+    /// of a 5^D stencil lies outside the support, and a branch on them
     /// mispredicts), then evaluates the kernel on the packed ones only.
     fn fill<K: Kernel>(
         &mut self,
@@ -524,20 +551,22 @@ impl<const D: usize> Block<D> {
         pairs.clear();
         for i in *first..end {
             let x_i = positions[i];
-            let stencil = grid.stencil_population(grid.cell_of[i]);
-            if scratch.len() < stencil {
-                scratch.resize(stencil, Candidate::default());
-            }
             let mut n = 0;
-            grid.for_each_candidate(grid.cell_of[i], |j, shift| {
-                let r_ij = x_i - (positions[j as usize] + shift);
-                let distance_squared = r_ij.norm_squared();
-                scratch[n] = Candidate {
-                    j,
-                    r_ij,
-                    distance_squared,
-                };
-                n += (distance_squared < r2 && j as usize != i) as usize;
+            grid.for_each_stencil_run(grid.cell_of[i], |range, shift| {
+                let slots = &grid.order[range];
+                if scratch.len() < n + slots.len() {
+                    scratch.resize(n + slots.len(), Candidate::default());
+                }
+                for &j in slots {
+                    let r_ij = x_i - (positions[j as usize] + shift);
+                    let distance_squared = r_ij.norm_squared();
+                    scratch[n] = Candidate {
+                        j,
+                        r_ij,
+                        distance_squared,
+                    };
+                    n += (distance_squared < r2 && j as usize != i) as usize;
+                }
             });
             pairs.extend(scratch[..n].iter().map(|c| {
                 let distance = c.distance_squared.sqrt();
@@ -639,8 +668,9 @@ mod tests {
         let mut one = all;
         one.periodic = [true, false];
         check_against_brute_force(&x, 0.04, &one);
-        // Exactly three cells across the period: every image visited once.
-        check_against_brute_force(&x, 0.16, &all);
+        // Exactly the stencil's five cells across the period (R = 0.38):
+        // every image visited once.
+        check_against_brute_force(&x, 0.19, &all);
         let x3 = random_points::<3>(700, 1.0, 6);
         let all3 = Periodicity::all(Vector::<3>::zeros(), Vector::<3>::repeat(1.0));
         check_against_brute_force(&x3, 0.07, &all3);
@@ -662,7 +692,7 @@ mod tests {
     fn short_period_and_runaway_particles_are_reported() {
         let x = random_points::<2>(100, 1.0, 8);
         let p = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(1.0));
-        let err = CellGrid::default().build(&x, 0.4, &p).unwrap_err();
+        let err = CellGrid::default().build(&x, 0.45, &p).unwrap_err();
         assert!(matches!(err, GridError::PeriodTooShort { axis: 0, .. }));
         let mut far = x.clone();
         far[3] = Vector::<2>::new(1e9, 0.0);
