@@ -94,11 +94,14 @@ impl<const D: usize, T> Prescription<D, T> {
 /// acoustic waves that reach it leave the domain instead of bouncing back,
 /// and the slow flow sees the far-field pressure p∞.
 ///
-/// Before every step the buffer's pressure at its threshold is set to
+/// Before every rate evaluation the buffer's pressure at its threshold is set to
 /// p_b = p∞ + ρ0 c0 (ū_n − ũ_n), with ū_n the mean of u·n over the fluid
 /// within R upstream of the threshold (the plane part of the flow arriving
 /// at it) and ũ_n that mean relaxed over `relaxation_time` τ,
-/// dũ_n/dt = (ū_n − ũ_n)/τ (ũ_n = ū_n at the start). An outgoing plane wave
+/// dũ_n/dt = (ū_n − ũ_n)/τ + a0·n (ũ_n = ū_n at the start; a0 the start
+/// acceleration while it lasts, `Parameters::start_acceleration`), each
+/// relaxation step taken over the simulated time since the last, so that τ
+/// is the same for every integrator. An outgoing plane wave
 /// carries p' = ρ0 c0 u'; imposing that relation cancels the incoming
 /// characteristic p' − ρ0 c0 u', the first-order non-reflecting condition
 /// of Thompson (1987) and Giles (1990) in its linear acoustic form.
@@ -133,10 +136,18 @@ impl<const D: usize, T> Prescription<D, T> {
 ///   the free-slip walls at the far end and stopped every run by tU/D ≈ 9,
 ///   with the level held by this condition or prescribed (p = p_b).
 ///
+/// - The start acceleration moves ũ_n: a uniform acceleration of the
+///   fluid's frame changes the velocity arriving at the threshold without
+///   any wave, and read as one it raises the outflow level by up to
+///   ρ0 c0 U during the start (the cylinder channel at D/Δx = 10: the
+///   fluid's pressure reached 11 500–17 700 Pa against p∞ = 4000 Pa by
+///   tU/D = 1.5; with ũ_n following the start, 4200–4400 Pa).
+///
 /// Measured on the cylinder channel (D/Δx = 10, c0 = 20U, inflow ramped
-/// over D/U): with an evolved outflow, or p = 0 prescribed, the plane mode
-/// excited by the ramp drains 3 % of the fluid through an outflow running at
-/// 1.2U and the run stops on a density 10.8 % off by tU/D = 3.5.
+/// over D/U, no start acceleration): with an evolved outflow, or p = 0
+/// prescribed, the plane mode excited by the ramp drains 3 % of the fluid
+/// through an outflow running at 1.2U and the run stops on a density 10.8 %
+/// off by tU/D = 3.5.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct NonReflecting {
@@ -286,6 +297,9 @@ pub struct OpenBoundary<const D: usize> {
     /// The relaxed offset of the buffer's mean pressure from its pressure at
     /// the threshold ([`NonReflecting`]).
     relaxed_offset: Option<f64>,
+    /// The time of the last relaxation step: both relaxations advance by the
+    /// simulated time since, however many rate evaluations a step makes.
+    relaxed_at: Option<f64>,
     /// (velocity, pressure) of each frozen particle, by id.
     frozen: BTreeMap<u64, (Vector<D>, f64)>,
     /// Slots of the buffer's particles at the current rate evaluation.
@@ -323,6 +337,7 @@ impl<const D: usize> OpenBoundary<D> {
             non_reflecting: None,
             relaxed_velocity: None,
             relaxed_offset: None,
+            relaxed_at: None,
             frozen: BTreeMap::new(),
             slots: Vec::new(),
             images: BTreeMap::new(),
@@ -617,14 +632,20 @@ impl<const D: usize> OpenBoundary<D> {
             return;
         }
         let mean = sum / count as f64;
-        let relaxed = relax(self.relaxed_velocity, mean, mean, ctx.dt / c.relaxation_time);
+        let elapsed = self.relaxed_at.map_or(0.0, |t| (ctx.time - t).max(0.0));
+        self.relaxed_at = Some(ctx.time);
+        let rate = elapsed / c.relaxation_time;
+        let mut relaxed = relax(self.relaxed_velocity, mean, mean, rate);
+        if let Some(start) = &ctx.parameters.start_acceleration {
+            relaxed += start.velocity_change(ctx.time - elapsed, ctx.time).dot(&n);
+        }
         self.relaxed_velocity = Some(relaxed);
         let prm = ctx.parameters;
         let target = c.pressure + prm.reference_density * prm.sound_speed * (mean - relaxed);
         if self.slots.is_empty() {
             return;
         }
-        let current = self.threshold_pressure(particles, ctx.dt, c.relaxation_time);
+        let current = self.threshold_pressure(particles, rate);
         for &i in &self.slots {
             let p = particles.pressure[i] + target - current;
             particles.pressure[i] = p;
@@ -636,7 +657,7 @@ impl<const D: usize> OpenBoundary<D> {
     /// particles less the offset of that mean from the intercept at s = 0 of
     /// their least-squares line p(s), relaxed over `relaxation_time`
     /// (starting from 0; [`NonReflecting`]).
-    fn threshold_pressure(&mut self, particles: &Particles<D>, dt: f64, relaxation_time: f64) -> f64 {
+    fn threshold_pressure(&mut self, particles: &Particles<D>, rate: f64) -> f64 {
         let n = self.slots.len() as f64;
         let s_of = |i: usize| self.threshold.signed_distance(&particles.position[i]);
         let (s_sum, p_sum) = self
@@ -649,7 +670,7 @@ impl<const D: usize> OpenBoundary<D> {
             (a + ds * (particles.pressure[i] - p_mean), b + ds * ds)
         });
         let offset = if ss > 0.0 { sp / ss * s_mean } else { 0.0 };
-        let relaxed = relax(self.relaxed_offset, 0.0, offset, dt / relaxation_time);
+        let relaxed = relax(self.relaxed_offset, 0.0, offset, rate);
         self.relaxed_offset = Some(relaxed);
         p_mean - relaxed
     }
@@ -803,6 +824,8 @@ struct OpenState<const D: usize> {
     relaxed_velocity: Option<f64>,
     #[serde(default)]
     relaxed_offset: Option<f64>,
+    #[serde(default)]
+    relaxed_at: Option<f64>,
 }
 
 impl<const D: usize> Boundary<D> for OpenBoundary<D> {
@@ -818,6 +841,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             started: self.started,
             relaxed_velocity: self.relaxed_velocity,
             relaxed_offset: self.relaxed_offset,
+            relaxed_at: self.relaxed_at,
         };
         serde_json::to_value(state).expect("an open boundary's state serializes")
     }
@@ -834,6 +858,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         self.started = state.started;
         self.relaxed_velocity = state.relaxed_velocity;
         self.relaxed_offset = state.relaxed_offset;
+        self.relaxed_at = state.relaxed_at;
         Ok(())
     }
 

@@ -179,7 +179,7 @@ impl<const D: usize> Wall<D> {
         neighbours: &NeighbourList<D>,
         ctx: &HookContext<D>,
     ) {
-        let body_force = ctx.parameters.body_force;
+        let body_force = ctx.parameters.body_force_at(ctx.time);
         let (group, u_wall, solid, condition) = (self.group, self.velocity, &self.solid, self.condition);
         let p = &*particles;
         self.scratch.clear();

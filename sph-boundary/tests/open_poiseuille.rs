@@ -92,7 +92,7 @@ fn check_after_ten_flow_through_times(settings: Settings) {
 /// them is the parabola's. Tolerance 3 %: at c0 = 10 u_max the fluid is
 /// 2.4 % denser at the inflow than at the outflow, and its velocity varies
 /// by as much along the channel, on top of the 0.3 % of the held channel.
-/// Measured: profile 1.71 %, fluid count −3.7 % after 5 flow-through times
+/// Measured: profile 1.32 %, fluid count −4.0 % after 5 flow-through times
 /// (the count: the lattice the fluid starts on is at ρ0, the inflow's
 /// level compresses it); 13 % with the level set as the buffers' mean.
 #[test]

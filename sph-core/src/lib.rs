@@ -62,7 +62,9 @@ pub mod prelude {
     pub use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
     pub use crate::math::{Matrix, Vector};
     pub use crate::neighbours::{NeighbourList, Periodicity};
-    pub use crate::params::{FreeSurfaceParameters, IntegratorChoice, Parameters, ShiftingParameters};
+    pub use crate::params::{
+        FreeSurfaceParameters, IntegratorChoice, Parameters, ShiftingParameters, StartAcceleration,
+    };
     pub use crate::particles::{Particle, ParticleKind, Particles, ShiftConstraint};
     pub use crate::rates::Terms;
     pub use crate::simulation::{SetupError, Simulation, StepError, StepReport};

@@ -37,6 +37,51 @@ impl IntegratorChoice {
     }
 }
 
+/// The start of a body's frame from rest: a uniform acceleration a0 of the
+/// fluid for 0 ≤ t < `duration`, added to the body force.
+///
+/// The paper starts its cylinder with "a constant acceleration a0 = U²/D
+/// ... for t < D/U" (§4.2, after Marrone et al. 2013). Decision: in the
+/// cylinder's frame, with an inflow ramped at the same a0, the whole fluid
+/// column takes that acceleration as a body force, so that it speeds up with
+/// its inflow as one. Driven by the inflow alone, a weakly compressible
+/// column needs the pressure difference ρ a0 L between its ends (15ρU² for
+/// the cylinder channel, 4 % of ρ0 at c0 = 20U) and gets it only from an
+/// acoustic wave that rings between its ends: measured on that channel
+/// without its cylinder (sph-io/tests/start_acceleration.rs), the pressure
+/// reached 21.6ρU² and the velocity was 23 % off U after the ramp; with
+/// the start acceleration, 0.24ρU² and 0.6 %. The velocity field is that
+/// of the fluid pushed by its inflow (a uniform body force and a uniform
+/// pressure gradient move an incompressible fluid alike); only the
+/// pressure differs, by ρ a0·x, while the start lasts, which changes the
+/// force on a body by its displaced mass times a0 for t < `duration`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StartAcceleration<const D: usize> {
+    /// a0 (m/s²).
+    pub acceleration: Vector<D>,
+    /// How long it acts from t = 0 (s).
+    pub duration: f64,
+}
+
+impl<const D: usize> StartAcceleration<D> {
+    /// a0 while the start lasts (t < `duration`), zero after.
+    pub fn at(&self, time: f64) -> Vector<D> {
+        if time < self.duration {
+            self.acceleration
+        } else {
+            Vector::zeros()
+        }
+    }
+
+    /// The velocity it adds between `from` and `to`: a0 times the part of
+    /// [from, to] before `duration`.
+    pub fn velocity_change(&self, from: f64, to: f64) -> Vector<D> {
+        let acting = to.min(self.duration) - from.clamp(0.0, self.duration);
+        self.acceleration * acting.max(0.0)
+    }
+}
+
 /// Particle shifting (paper Eq. 6–8, after Sun et al. 2017).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -114,6 +159,10 @@ pub struct Parameters<const D: usize> {
     /// Body force per unit mass F (m/s²). Default zero.
     #[serde(default = "Vector::zeros")]
     pub body_force: Vector<D>,
+    /// A uniform acceleration of the fluid at the start ([`StartAcceleration`]),
+    /// added to `body_force` while it lasts. Default none.
+    #[serde(default)]
+    pub start_acceleration: Option<StartAcceleration<D>>,
     /// δ of the density diffusion (Eq. 3). Default 0.1 (Antuono et al. 2010).
     #[serde(default = "default_delta")]
     pub density_diffusion: f64,
@@ -199,6 +248,7 @@ impl<const D: usize> Parameters<D> {
             background_pressure: 0.0,
             viscous_term: ViscousTerm::default(),
             body_force: Vector::zeros(),
+            start_acceleration: None,
             density_diffusion: default_delta(),
             shifting: ShiftingParameters::default(),
             free_surface: None,
@@ -227,6 +277,15 @@ impl<const D: usize> Parameters<D> {
     /// η² = 0.001 Δx², the regularisation of the viscous term ([`crate::momentum`]).
     pub fn viscous_regularisation(&self) -> f64 {
         1e-3 * self.particle_spacing * self.particle_spacing
+    }
+
+    /// The body force per unit mass at time t: `body_force` plus the start
+    /// acceleration while it lasts.
+    pub fn body_force_at(&self, time: f64) -> Vector<D> {
+        match &self.start_acceleration {
+            Some(start) => self.body_force + start.at(time),
+            None => self.body_force,
+        }
     }
 
     /// Kinematic viscosity ν = μ/ρ0.
@@ -291,6 +350,22 @@ impl<const D: usize> Parameters<D> {
                 value: format!("{:?}", self.body_force.as_slice()),
                 allowed: "every component must be finite".into(),
             });
+        }
+        if let Some(start) = &self.start_acceleration {
+            if !start.acceleration.iter().all(|a| a.is_finite()) {
+                return Err(ParameterError {
+                    field: "start_acceleration.acceleration",
+                    value: format!("{:?}", start.acceleration.as_slice()),
+                    allowed: "every component must be finite".into(),
+                });
+            }
+            if !(start.duration > 0.0 && start.duration.is_finite()) {
+                return Err(err(
+                    "start_acceleration.duration",
+                    start.duration,
+                    "must be finite and > 0 (s)",
+                ));
+            }
         }
         let s = self.shifting.max_displacement;
         if !(s > 0.0 && s <= 0.5) {
@@ -383,16 +458,50 @@ mod tests {
         assert!(e.to_string().contains("cfl_number"), "{e}");
     }
 
+    fn start(a0: f64, duration: f64) -> StartAcceleration<2> {
+        StartAcceleration {
+            acceleration: Vector::<2>::new(a0, 0.0),
+            duration,
+        }
+    }
+
+    #[test]
+    fn the_start_acceleration_acts_until_its_duration_only() {
+        let mut p = valid();
+        p.body_force = Vector::<2>::new(0.0, -9.81);
+        p.start_acceleration = Some(start(10.0, 0.1));
+        assert_eq!(p.body_force_at(0.05), Vector::<2>::new(10.0, -9.81));
+        assert_eq!(p.body_force_at(0.1), Vector::<2>::new(0.0, -9.81));
+        let a = start(10.0, 0.1);
+        // The whole start adds a0 T = 1; an interval straddling its end only
+        // the part before it; one after it nothing.
+        assert!((a.velocity_change(-1.0, 1.0).x - 1.0).abs() < 1e-15);
+        assert!((a.velocity_change(0.09, 0.12).x - 0.1).abs() < 1e-12);
+        assert_eq!(a.velocity_change(0.2, 0.3).x, 0.0);
+        let pieces: f64 = (0..20)
+            .map(|k| a.velocity_change(0.01 * k as f64, 0.01 * (k + 1) as f64).x)
+            .sum();
+        assert!((pieces - 1.0).abs() < 1e-12, "{pieces}");
+    }
+
     #[test]
     fn each_bad_value_names_its_field() {
         type Spoil = fn(&mut Parameters<2>);
-        let cases: [(Spoil, &str); 8] = [
+        let cases: [(Spoil, &str); 10] = [
             (|p| p.particle_spacing = -1.0, "particle_spacing"),
             (|p| p.sound_speed = 5.0, "sound_speed"),
             (|p| p.smoothing_ratio = 0.5, "smoothing_ratio"),
             (|p| p.density_diffusion = 2.0, "density_diffusion"),
             (|p| p.cfl = Some(0.0), "cfl"),
             (|p| p.body_force[1] = f64::NAN, "body_force"),
+            (
+                |p| p.start_acceleration = Some(start(f64::INFINITY, 0.1)),
+                "start_acceleration.acceleration",
+            ),
+            (
+                |p| p.start_acceleration = Some(start(10.0, 0.0)),
+                "start_acceleration.duration",
+            ),
             (|p| p.shifting.max_displacement = 0.0, "shifting.max_displacement"),
             (|p| p.dynamic_viscosity = -1.0, "dynamic_viscosity"),
         ];

@@ -656,7 +656,7 @@ impl<const D: usize> Simulation<D> {
             viscosity: p.dynamic_viscosity,
             regularisation: p.viscous_regularisation(),
             viscous_term: p.viscous_term,
-            body_force: p.body_force,
+            body_force: p.body_force_at(self.time),
             inv_w_dx: 1.0 / w_dx,
         }
     }

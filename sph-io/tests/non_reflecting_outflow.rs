@@ -10,8 +10,8 @@
 //! largest |p − p̄| left in the fluid measures what was reflected (p̄, the
 //! mean, is the slow part the relaxation returns to p∞ over τ).
 //!
-//! Measured: non-reflecting 0.095 A (p̄ = −0.052 A, relaxing to 0 over
-//! τ = 1 s), p = 0 held 0.270 A, evolved 0.116 A (p̄ = +0.117 A, which
+//! Measured: non-reflecting 0.076 A (p̄ = −0.033 A, relaxing to 0 over
+//! τ = 1 s), p = 0 held 0.280 A, evolved 0.125 A (p̄ = +0.114 A, which
 //! nothing brings back).
 
 use serde_json::json;

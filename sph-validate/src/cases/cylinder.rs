@@ -8,18 +8,30 @@
 //! solution (OpenFOAM, mesh M2; reference-data). The grid run's shedding
 //! was triggered by a spin pulse, so only the periodic state is compared.
 //!
-//! A candidate (`registry::candidate_cases`), not yet in the gate. Measured at the quick
-//! resolution D/Δx = 10 (14 307 particles): the scene runs to tU/D = 40
-//! (5334 steps, 7 min on 2 cores), but what it measures is not shedding:
-//! C_L is the channel's transverse acoustic mode (period 0.85 D/U, the
-//! 2·8D/c0 of the channel; ±8 unsmoothed, ±1.6 over a running mean of one
-//! D/U) and the mean C_D is 0.82 against the grid's 1.49. D/Δx = 20 costs
-//! about 25 min to tU/D = 40 at the present throughput. Since the
-//! non-reflecting level is set at the threshold (not as the buffer's mean)
-//! the same run stops at tU/D = 27 (step 3601): an outflow particle at the
-//! far end, 0.27Δx inside the top wall. (What stopped the channel before is
-//! in the docs of `sph_boundary::NonReflecting` and `OpenBoundary`'s far
-//! end.)
+//! A candidate (`registry::candidate_cases`), not yet in the gate. The fluid
+//! takes the inflow's ramp as a start acceleration (`StartAcceleration`);
+//! without it the ramp rang the channel's plane acoustic mode (C_D between
+//! −1.5 and 3.8 through tU/D = 3, the mean pressure up to 7 p∞).
+//!
+//! Measured, C_D averaged over tU/D ∈ [k, k + 1] before the wake sheds,
+//! against the grid's average over the same interval:
+//!
+//! | tU/D | 2–3 | 3–4 | 4–5 | 5–6 | 6–7 | 7–8 | 8–9 | 9–10 |
+//! |---|---|---|---|---|---|---|---|---|
+//! | D/Δx = 10 | 0.93 | 0.95 | 0.89 | 0.92 | 0.80 | 0.85 | 0.90 | 0.79 |
+//! | D/Δx = 20 | 1.52 | 1.40 | 1.35 | 1.29 | 1.25 | 1.22 | 1.18 | 1.24 |
+//! | grid (M2) | 1.43 | 1.33 | 1.27 | 1.23 | 1.20 | 1.18 | 1.17 | 1.16 |
+//!
+//! D/Δx = 20 (52 509 particles) is 1–7 % above the grid from tU/D = 2 on,
+//! at 10 min per 10 D/U on 2 cores. The quick resolution D/Δx = 10 (14 307
+//! particles) is 25–35 % below it, and after tU/D ≈ 10 its forces are the
+//! channel's transverse acoustic modes, not shedding: C_L oscillates at
+//! St = 1.1–1.2 (the first mode, c0/(2·8D) in units of U/D) and grows to
+//! ±5 by tU/D = 30, C_D at St = 2.5 (the second); the run completes to
+//! tU/D = 40 (5334 steps, 7.4 min on 2 cores) with mean C_D 0.83, C_L
+//! amplitude 5.5 and "St" 1.17 over its window. What feeds the transverse
+//! modes (the open boundaries absorb only the plane one) is the open
+//! question of this case.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
