@@ -7,7 +7,7 @@
 
 use crate::kernel::KernelChoice;
 use crate::math::Vector;
-use crate::momentum::ViscousTerm;
+use crate::momentum::{PressureForm, ViscousTerm};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
@@ -156,6 +156,12 @@ pub struct Parameters<const D: usize> {
     /// ([`crate::momentum`]).
     #[serde(default)]
     pub viscous_term: ViscousTerm,
+    /// The pressure term of the open boundaries' buffer particles
+    /// ([`crate::momentum`]): `Symmetric` (the default, the fluid's) or
+    /// `Difference`, which a background pressure does not push (refused
+    /// under a free surface).
+    #[serde(default)]
+    pub buffer_pressure_form: PressureForm,
     /// Body force per unit mass F (m/s²). Default zero.
     #[serde(default = "Vector::zeros")]
     pub body_force: Vector<D>,
@@ -247,6 +253,7 @@ impl<const D: usize> Parameters<D> {
             reference_density: default_density(),
             background_pressure: 0.0,
             viscous_term: ViscousTerm::default(),
+            buffer_pressure_form: PressureForm::default(),
             body_force: Vector::zeros(),
             start_acceleration: None,
             density_diffusion: default_delta(),
@@ -349,6 +356,15 @@ impl<const D: usize> Parameters<D> {
                 field: "body_force",
                 value: format!("{:?}", self.body_force.as_slice()),
                 allowed: "every component must be finite".into(),
+            });
+        }
+        if self.free_surface.is_some() && self.buffer_pressure_form == PressureForm::Difference {
+            return Err(ParameterError {
+                field: "buffer_pressure_form",
+                value: "Difference".into(),
+                allowed: "Symmetric under a free surface: the difference form counts the missing \
+                          neighbours above a buffer particle as its own pressure, and the buffers sink"
+                    .into(),
             });
         }
         if let Some(start) = &self.start_acceleration {
@@ -487,7 +503,7 @@ mod tests {
     #[test]
     fn each_bad_value_names_its_field() {
         type Spoil = fn(&mut Parameters<2>);
-        let cases: [(Spoil, &str); 10] = [
+        let cases: [(Spoil, &str); 11] = [
             (|p| p.particle_spacing = -1.0, "particle_spacing"),
             (|p| p.sound_speed = 5.0, "sound_speed"),
             (|p| p.smoothing_ratio = 0.5, "smoothing_ratio"),
@@ -503,6 +519,13 @@ mod tests {
                 "start_acceleration.duration",
             ),
             (|p| p.shifting.max_displacement = 0.0, "shifting.max_displacement"),
+            (
+                |p| {
+                    p.free_surface = Some(FreeSurfaceParameters::default());
+                    p.buffer_pressure_form = PressureForm::Difference;
+                },
+                "buffer_pressure_form",
+            ),
             (|p| p.dynamic_viscosity = -1.0, "dynamic_viscosity"),
         ];
         for (spoil, field) in cases {

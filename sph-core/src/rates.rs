@@ -9,7 +9,7 @@
 
 use crate::continuity_delta::ContinuitySums;
 use crate::math::Vector;
-use crate::momentum::{MomentumSums, ViscousTerm};
+use crate::momentum::{MomentumSums, PressureForm, ViscousTerm};
 use crate::neighbours::NeighbourList;
 use crate::particles::Particles;
 use crate::renormalisation::Renormalised;
@@ -49,6 +49,8 @@ pub struct RateConstants<const D: usize> {
     pub body_force: Vector<D>,
     /// 1/W(Δx) of the shifting law.
     pub inv_w_dx: f64,
+    /// The form of the buffers' pressure term ([`crate::momentum`]).
+    pub buffer_pressure_form: PressureForm,
 }
 
 /// Which terms a rate evaluation computes.
@@ -185,6 +187,7 @@ impl<const D: usize> Pass<'_, D> {
             &particles.kind,
         );
         let (u_i, rho_i, p_i) = (x_u[i], x_rho[i], x_p[i]);
+        let own_sign = PressureForm::of(x_kind[i], c.buffer_pressure_form).own_sign();
         let grad_rho_i = if C {
             self.renormalised[i].density_gradient
         } else {
@@ -209,7 +212,7 @@ impl<const D: usize> Pass<'_, D> {
                 }
             }
             if M {
-                momentum.add_pressure(p_i, x_p[j], &grad_v);
+                momentum.add_pressure(own_sign, p_i, x_p[j], &grad_v);
                 let shear_u_ji = particles.viscous_velocity[j] - u_i;
                 momentum.add_viscous(
                     c.viscous_term,

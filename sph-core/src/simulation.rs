@@ -658,6 +658,7 @@ impl<const D: usize> Simulation<D> {
             viscous_term: p.viscous_term,
             body_force: p.body_force_at(self.time),
             inv_w_dx: 1.0 / w_dx,
+            buffer_pressure_form: p.buffer_pressure_form,
         }
     }
 

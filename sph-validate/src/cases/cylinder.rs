@@ -18,20 +18,28 @@
 //!
 //! | tU/D | 2–3 | 3–4 | 4–5 | 5–6 | 6–7 | 7–8 | 8–9 | 9–10 |
 //! |---|---|---|---|---|---|---|---|---|
-//! | D/Δx = 10 | 0.93 | 0.95 | 0.89 | 0.92 | 0.80 | 0.85 | 0.90 | 0.79 |
+//! | D/Δx = 10 | 0.93 | 0.92 | 0.88 | 0.89 | 0.83 | 0.83 | 0.84 | 0.89 |
 //! | D/Δx = 20 | 1.52 | 1.40 | 1.35 | 1.29 | 1.25 | 1.22 | 1.18 | 1.24 |
 //! | grid (M2) | 1.43 | 1.33 | 1.27 | 1.23 | 1.20 | 1.18 | 1.17 | 1.16 |
 //!
-//! D/Δx = 20 (52 509 particles) is 1–7 % above the grid from tU/D = 2 on,
-//! at 10 min per 10 D/U on 2 cores. The quick resolution D/Δx = 10 (14 307
-//! particles) is 25–35 % below it, and after tU/D ≈ 10 its forces are the
-//! channel's transverse acoustic modes, not shedding: C_L oscillates at
-//! St = 1.1–1.2 (the first mode, c0/(2·8D) in units of U/D) and grows to
-//! ±5 by tU/D = 30, C_D at St = 2.5 (the second); the run completes to
-//! tU/D = 40 (5334 steps, 7.4 min on 2 cores) with mean C_D 0.83, C_L
-//! amplitude 5.5 and "St" 1.17 over its window. What feeds the transverse
-//! modes (the open boundaries absorb only the plane one) is the open
-//! question of this case.
+//! D/Δx = 20 (52 509 particles; measured before the buffers' difference
+//! form below) is 1–7 % above the grid from tU/D = 2 on,
+//! at 10 min per 10 D/U on 2 cores; the quick resolution D/Δx = 10 (14 307
+//! particles) is 23–31 % below it.
+//!
+//! Before the buffers took the difference form of the pressure term under
+//! a background pressure (`sph_core::momentum`), the forces after
+//! tU/D ≈ 10 were the channel's transverse acoustic modes, not shedding:
+//! at D/Δx = 10, C_L at St = 1.1–1.2 (the first mode, c0/(2·8D) in units
+//! of U/D) grew to ±5 by tU/D = 30 (C_L "amplitude" 5.5, "St" 1.17 over the
+//! window); at D/Δx = 20 it grew from tU/D = 9 and the run stopped at
+//! tU/D = 12.3, an outflow particle beside the top wall at the far end
+//! compressed by 10 %. With the difference form, D/Δx = 10 completes to
+//! tU/D = 40 (5334 steps, 12 min on one core beside other jobs) with mean
+//! C_D 0.81, C_L amplitude 0.37 and St 0.63 over tU/D ∈ [20.8, 39.9]: the
+//! transverse mode no longer grows (C_L standard deviation 0.22–0.25), and
+//! the lift has St 0.08–0.2 content under noise at St 2–6, not yet a clean
+//! shedding. D/Δx = 20 has not been run past tU/D = 10 since.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
