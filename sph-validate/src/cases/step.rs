@@ -20,13 +20,13 @@
 //! Re = 100 it stays at 0.01–0.04 against U_avg = 0.14 up to t = 980, with
 //! a pressure rising from the inflow to the outflow that balances the body
 //! force. What the candidates print (`all --candidates step`, with the
-//! non-reflecting level at the threshold): Re = 389 runs to t = 600 (8164
-//! steps, 146 s) with the flow died away (u ≈ 0.045 U_avg one Δx above the
-//! bottom wall and nowhere reversed, so x_r is undefined; profiles 53–58 %
-//! off; mass error 1.77 %); Re = 100 stops at t = 928, a particle entering
-//! the bed at the outflow. The inflow whose velocity evolves is what fails:
-//! with the parabola prescribed throughout, the Re = 389 channel keeps its
-//! flux. The quick tolerances below are the paper-level ones until
+//! non-reflecting level at the threshold and relaxed over the simulated
+//! time): Re = 389 runs to t = 600 (8164 steps) with the flow died away
+//! (nowhere reversed one Δx above the bottom wall, so x_r is undefined;
+//! profiles 68–80 % off; mass error 1.82 %); Re = 100 stops at t = 850.5
+//! (step 2430), a particle entering the bed at the outflow (x = 97.5). The
+//! inflow whose velocity evolves is what fails: with the parabola
+//! prescribed throughout, the Re = 389 channel keeps its flux. The quick tolerances below are the paper-level ones until
 //! a run measures the convergence they must be derived from.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
