@@ -39,7 +39,11 @@
 //! C_D 0.81, C_L amplitude 0.37 and St 0.63 over tU/D ∈ [20.8, 39.9]: the
 //! transverse mode no longer grows (C_L standard deviation 0.22–0.25), and
 //! the lift has St 0.08–0.2 content under noise at St 2–6, not yet a clean
-//! shedding. D/Δx = 20 has not been run past tU/D = 10 since.
+//! shedding. D/Δx = 20 with it runs to tU/D = 20 (5334 steps, 29 min on
+//! 2 cores beside other jobs) with C_D over tU/D ∈ [10, 15] 1.15–1.18
+//! against the grid's 1.14–1.18 and C_L noise of standard deviation
+//! 0.12–0.22, no growing mode; its drag rises from tU/D ≈ 18 (1.21–1.30
+//! by 20), later than the grid's, whose shedding a spin pulse set off.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
