@@ -351,13 +351,7 @@ impl<const D: usize> Parameters<D> {
                 "must be finite and ≥ 0",
             ));
         }
-        if !self.body_force.iter().all(|f| f.is_finite()) {
-            return Err(ParameterError {
-                field: "body_force",
-                value: format!("{:?}", self.body_force.as_slice()),
-                allowed: "every component must be finite".into(),
-            });
-        }
+        finite_vector("body_force", &self.body_force)?;
         if self.free_surface.is_some() && self.buffer_pressure_form == PressureForm::Difference {
             return Err(ParameterError {
                 field: "buffer_pressure_form",
@@ -368,20 +362,8 @@ impl<const D: usize> Parameters<D> {
             });
         }
         if let Some(start) = &self.start_acceleration {
-            if !start.acceleration.iter().all(|a| a.is_finite()) {
-                return Err(ParameterError {
-                    field: "start_acceleration.acceleration",
-                    value: format!("{:?}", start.acceleration.as_slice()),
-                    allowed: "every component must be finite".into(),
-                });
-            }
-            if !(start.duration > 0.0 && start.duration.is_finite()) {
-                return Err(err(
-                    "start_acceleration.duration",
-                    start.duration,
-                    "must be finite and > 0 (s)",
-                ));
-            }
+            finite_vector("start_acceleration.acceleration", &start.acceleration)?;
+            positive("start_acceleration.duration", start.duration)?;
         }
         let s = self.shifting.max_displacement;
         if !(s > 0.0 && s <= 0.5) {
@@ -428,6 +410,18 @@ fn err(field: &'static str, value: f64, allowed: &str) -> ParameterError {
         field,
         value: format!("{value}"),
         allowed: allowed.to_string(),
+    }
+}
+
+fn finite_vector<const D: usize>(field: &'static str, value: &Vector<D>) -> Result<(), ParameterError> {
+    if value.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(ParameterError {
+            field,
+            value: format!("{:?}", value.as_slice()),
+            allowed: "every component must be finite".into(),
+        })
     }
 }
 
