@@ -833,6 +833,10 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         &self.name
     }
 
+    fn phase(&self) -> Phase {
+        Phase::OpenBoundaries
+    }
+
     fn save_state(&self) -> serde_json::Value {
         let state = OpenState {
             frozen: self.frozen.clone(),

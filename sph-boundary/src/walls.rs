@@ -293,6 +293,10 @@ impl<const D: usize> Boundary<D> for Wall<D> {
         &self.name
     }
 
+    fn phase(&self) -> Phase {
+        Phase::Walls
+    }
+
     fn before_rates(
         &mut self,
         particles: &mut Particles<D>,

@@ -20,6 +20,7 @@ use crate::neighbours::{NeighbourList, Periodicity};
 use crate::params::Parameters;
 use crate::particles::Particles;
 use crate::rates::{Rates, Terms};
+use crate::timers::Phase;
 use std::fmt;
 
 /// What a boundary may read about the run when it is called.
@@ -77,6 +78,11 @@ pub type HookResult = Result<(), BoundaryError>;
 pub trait Boundary<const D: usize>: Send {
     /// A short name for logs and error messages.
     fn name(&self) -> &str;
+
+    /// The phase of the step timers its hooks count towards.
+    fn phase(&self) -> Phase {
+        Phase::OtherBoundaries
+    }
 
     /// The boundary's state between two steps, for a checkpoint
     /// ([`crate::checkpoint`]); default none. What a boundary keeps from one

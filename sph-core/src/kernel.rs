@@ -30,6 +30,13 @@ pub trait Kernel: Copy + Send + Sync + 'static {
     fn shape_derivative_over_q(q: f64) -> f64 {
         Self::shape_derivative(q) / q
     }
+    /// f(q) and (df/dq)/q together, for q > 0: the pair list needs both for
+    /// every pair, and a kernel whose pieces share their powers computes
+    /// them once. The same values as the two calls, bit for bit.
+    #[inline(always)]
+    fn shape_and_derivative_over_q(q: f64) -> (f64, f64) {
+        (Self::shape(q), Self::shape_derivative_over_q(q))
+    }
 }
 
 /// Wendland C2: f(q) = (1 − q/2)⁴ (2q + 1), κ = 2 (Wendland 1995).
@@ -70,15 +77,22 @@ pub struct QuinticSpline;
 
 impl Kernel for QuinticSpline {
     const SUPPORT: f64 = 3.0;
+    // Branch-free: each piece (k − q)₊ vanishes beyond its knot.
     #[inline(always)]
     fn shape(q: f64) -> f64 {
-        let p5 = |x: f64| if x > 0.0 { x * x * x * x * x } else { 0.0 };
-        p5(3.0 - q) - 6.0 * p5(2.0 - q) + 15.0 * p5(1.0 - q)
+        Self::shape_and_derivative_over_q(q).0
     }
     #[inline(always)]
     fn shape_derivative(q: f64) -> f64 {
-        let p4 = |x: f64| if x > 0.0 { x * x * x * x } else { 0.0 };
-        -5.0 * p4(3.0 - q) + 30.0 * p4(2.0 - q) - 75.0 * p4(1.0 - q)
+        let [a4, b4, c4] = quintic_fourth_powers(q);
+        -5.0 * a4 + 30.0 * b4 - 75.0 * c4
+    }
+    #[inline(always)]
+    fn shape_and_derivative_over_q(q: f64) -> (f64, f64) {
+        let [a4, b4, c4] = quintic_fourth_powers(q);
+        let [a, b, c] = quintic_pieces(q);
+        let f = a4 * a - 6.0 * (b4 * b) + 15.0 * (c4 * c);
+        (f, (-5.0 * a4 + 30.0 * b4 - 75.0 * c4) / q)
     }
     fn normalisation(dim: usize) -> f64 {
         match dim {
@@ -87,6 +101,18 @@ impl Kernel for QuinticSpline {
             _ => panic!("the quintic spline is defined here for 2 and 3 dimensions, not {dim}"),
         }
     }
+}
+
+/// (3 − q)₊, (2 − q)₊, (1 − q)₊: the pieces of the quintic spline.
+#[inline(always)]
+fn quintic_pieces(q: f64) -> [f64; 3] {
+    [(3.0 - q).max(0.0), (2.0 - q).max(0.0), (1.0 - q).max(0.0)]
+}
+
+/// The fourth powers of [`quintic_pieces`], multiplied as x·x·x·x.
+#[inline(always)]
+fn quintic_fourth_powers(q: f64) -> [f64; 3] {
+    quintic_pieces(q).map(|x| x * x * x * x)
 }
 
 /// Cubic B-spline: f(q) = 1 − 3q²/2 + 3q³/4 (q < 1), (2 − q)³/4 (1 ≤ q < 2),
@@ -224,6 +250,19 @@ impl<K: Kernel, const D: usize> ScaledKernel<K, D> {
         }
         // dW/dr / r = σ/h^(D+1) f'(q)/(q h).
         self.gradient_factor * K::shape_derivative_over_q(r * self.inv_h)
+    }
+
+    /// W(r, h) and (dW/dr)/r together ([`Kernel::shape_and_derivative_over_q`]);
+    /// the second is zero at r = 0.
+    #[inline(always)]
+    pub fn value_and_gradient_factor(&self, r: f64) -> (f64, f64) {
+        let (f, df_over_q) = K::shape_and_derivative_over_q(r * self.inv_h);
+        let gradient = if r > 0.0 {
+            self.gradient_factor * df_over_q
+        } else {
+            0.0
+        };
+        (self.value_factor * f, gradient)
     }
 
     /// ∇_i W_ij = (dW/dr) r_ij / r for r_ij = r_i − r_j at distance `r > 0`.

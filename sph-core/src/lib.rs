@@ -68,4 +68,5 @@ pub mod prelude {
     pub use crate::particles::{Particle, ParticleKind, Particles, ShiftConstraint};
     pub use crate::rates::Terms;
     pub use crate::simulation::{SetupError, Simulation, StepError, StepReport};
+    pub use crate::timers::Phase;
 }

@@ -569,11 +569,11 @@ impl<const D: usize> Block<D> {
                 }
             });
             pairs.extend(scratch[..n].iter().map(|c| {
-                let distance = c.distance_squared.sqrt();
+                let (w, gradient_factor) = kernel.value_and_gradient_factor(c.distance_squared.sqrt());
                 Pair {
                     j: c.j,
-                    w: kernel.value(distance),
-                    gradient_factor: kernel.gradient_factor(distance),
+                    w,
+                    gradient_factor,
                     r_ij: c.r_ij,
                 }
             }));

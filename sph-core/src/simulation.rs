@@ -516,7 +516,6 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>) -> HookResult,
     ) -> Result<(), StepError> {
-        let start = Instant::now();
         let ctx = HookContext {
             time: self.time,
             step: self.step,
@@ -526,13 +525,9 @@ impl<const D: usize> Simulation<D> {
             dt: self.dt,
             terms: Terms::NONE,
         };
-        let (boundaries, particles) = (&mut self.boundaries, &mut self.particles);
-        let result = boundaries
-            .iter_mut()
-            .try_for_each(|b| f(b.as_mut(), particles, &ctx))
-            .map_err(StepError::in_boundary(ctx.step));
-        self.timers.record(Phase::Boundaries, start);
-        result
+        let (boundaries, particles, timers) = (&mut self.boundaries, &mut self.particles, &mut self.timers);
+        for_each_timed(boundaries, timers, |b| f(b, particles, &ctx))
+            .map_err(StepError::in_boundary(ctx.step))
     }
 
     /// One rate evaluation of `terms` at the current state (module doc).
@@ -546,7 +541,6 @@ impl<const D: usize> Simulation<D> {
             KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort)?,
         }
         self.reset_boundary_fields();
-        let start = Instant::now();
         let ctx = HookContext {
             time: self.time,
             step: self.step,
@@ -556,14 +550,16 @@ impl<const D: usize> Simulation<D> {
             dt: self.dt,
             terms,
         };
-        let (boundaries, particles, neighbours) =
-            (&mut self.boundaries, &mut self.particles, &self.neighbours);
-        let result = boundaries
-            .iter_mut()
-            .try_for_each(|b| b.before_rates(particles, neighbours, &ctx))
-            .map_err(StepError::in_boundary(ctx.step));
-        self.timers.record(Phase::Boundaries, start);
-        result?;
+        let (boundaries, particles, neighbours, timers) = (
+            &mut self.boundaries,
+            &mut self.particles,
+            &self.neighbours,
+            &mut self.timers,
+        );
+        for_each_timed(boundaries, timers, |b| {
+            b.before_rates(particles, neighbours, &ctx)
+        })
+        .map_err(StepError::in_boundary(ctx.step))?;
         let terms = Terms {
             shifting: terms.shifting && self.parameters.shifting.enabled,
             ..terms
@@ -602,14 +598,14 @@ impl<const D: usize> Simulation<D> {
                 &mut self.shift_sums,
             )
         });
-        let start = Instant::now();
-        let (boundaries, particles, rates) = (&mut self.boundaries, &self.particles, &mut self.rates);
-        let result = boundaries
-            .iter_mut()
-            .try_for_each(|b| b.after_rates(particles, rates, &ctx))
-            .map_err(StepError::in_boundary(ctx.step));
-        self.timers.record(Phase::Boundaries, start);
-        result?;
+        let (boundaries, particles, rates, timers) = (
+            &mut self.boundaries,
+            &self.particles,
+            &mut self.rates,
+            &mut self.timers,
+        );
+        for_each_timed(boundaries, timers, |b| b.after_rates(particles, rates, &ctx))
+            .map_err(StepError::in_boundary(ctx.step))?;
         if terms.momentum {
             self.max_acceleration = self
                 .rates
@@ -847,6 +843,19 @@ impl<const D: usize> Simulation<D> {
 }
 
 /// Applies `update(i, value)` to the values of integrated particles, in parallel.
+/// Calls `hook` on every boundary in order, each call timed into the
+/// boundary's own phase; stops at the first error.
+fn for_each_timed<const D: usize>(
+    boundaries: &mut [Box<dyn Boundary<D>>],
+    timers: &mut PhaseTimers,
+    mut hook: impl FnMut(&mut dyn Boundary<D>) -> HookResult,
+) -> HookResult {
+    boundaries.iter_mut().try_for_each(|b| {
+        let phase = b.phase();
+        timers.time(phase, || hook(b.as_mut()))
+    })
+}
+
 fn for_integrated<T: Send>(
     values: &mut [T],
     kind: &[crate::particles::ParticleKind],

@@ -16,8 +16,14 @@ pub enum Phase {
     Shifting,
     /// Kicks, drifts and time-step selection.
     Integration,
-    /// Every boundary hook.
-    Boundaries,
+    /// The hooks of the walls (their particles' pressure and velocity from
+    /// the fluid, the checks for particles inside solids, forces).
+    Walls,
+    /// The hooks of the open boundaries (images, the non-reflecting level,
+    /// creation, deletion and change of kind of buffer particles).
+    OpenBoundaries,
+    /// The hooks of any other boundary.
+    OtherBoundaries,
 }
 
 /// Accumulated time per [`Phase`].
@@ -33,8 +39,12 @@ pub struct PhaseTimers {
     pub shifting: Duration,
     /// Time in [`Phase::Integration`].
     pub integration: Duration,
-    /// Time in [`Phase::Boundaries`].
-    pub boundaries: Duration,
+    /// Time in [`Phase::Walls`].
+    pub walls: Duration,
+    /// Time in [`Phase::OpenBoundaries`].
+    pub open_boundaries: Duration,
+    /// Time in [`Phase::OtherBoundaries`].
+    pub other_boundaries: Duration,
 }
 
 impl PhaseTimers {
@@ -60,19 +70,23 @@ impl PhaseTimers {
             Phase::Rates => &mut self.rates,
             Phase::Shifting => &mut self.shifting,
             Phase::Integration => &mut self.integration,
-            Phase::Boundaries => &mut self.boundaries,
+            Phase::Walls => &mut self.walls,
+            Phase::OpenBoundaries => &mut self.open_boundaries,
+            Phase::OtherBoundaries => &mut self.other_boundaries,
         }
     }
 
     /// Every phase with its name, in step order.
-    pub fn entries(&self) -> [(&'static str, Duration); 6] {
+    pub fn entries(&self) -> [(&'static str, Duration); 8] {
         [
             ("neighbours", self.neighbours),
             ("renormalisation", self.renormalisation),
             ("rates", self.rates),
             ("shifting", self.shifting),
             ("integration", self.integration),
-            ("boundaries", self.boundaries),
+            ("walls", self.walls),
+            ("open boundaries", self.open_boundaries),
+            ("other boundaries", self.other_boundaries),
         ]
     }
 
@@ -84,7 +98,9 @@ impl PhaseTimers {
             rates: self.rates - earlier.rates,
             shifting: self.shifting - earlier.shifting,
             integration: self.integration - earlier.integration,
-            boundaries: self.boundaries - earlier.boundaries,
+            walls: self.walls - earlier.walls,
+            open_boundaries: self.open_boundaries - earlier.open_boundaries,
+            other_boundaries: self.other_boundaries - earlier.other_boundaries,
         }
     }
 

@@ -1,16 +1,73 @@
-//! Fixed-step throughput of the Taylor–Green box, split by phase.
+//! Fixed-step throughput of the validation scenes, split by phase.
+//!
+//! Each configuration builds its scene, takes `warmup` untimed steps (the
+//! first steps allocate the pair lists and settle the buffers) and then
+//! `steps` timed ones on a pool of the given number of threads. Nothing is
+//! written during the timed steps, so the output phase of a run is not part
+//! of the split.
 
+use crate::cases::cylinder::CASE as CYLINDER;
 use crate::cases::taylor_green::TaylorGreen;
 use sph_core::params::IntegratorChoice;
+use sph_core::prelude::*;
 use sph_core::timers::PhaseTimers;
+use sph_io::Scene;
+use std::error::Error;
 use std::time::Instant;
+
+/// A scene of the benchmark.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum BenchScene {
+    /// The cylinder of §4.2 at D/Δx = 20 (52 509 particles).
+    Cylinder20,
+    /// The cylinder of §4.2 at D/Δx = 40, the paper's (about 205 000 particles).
+    Cylinder40,
+    /// The open channel of §4.1 at Re = 10, 32 across (3 008 particles).
+    OpenChannel,
+    /// The Taylor–Green box, 400² particles, no boundary (Wendland C2,
+    /// h = 2Δx): the pair loops alone, the history's reference.
+    TaylorGreen,
+}
+
+impl BenchScene {
+    /// A ready-to-run simulation of the scene with `integrator`.
+    fn simulation(self, integrator: IntegratorChoice) -> Result<Simulation<2>, Box<dyn Error>> {
+        let scene = match self {
+            BenchScene::Cylinder20 => CYLINDER.scene(20, 1.0)?,
+            BenchScene::Cylinder40 => CYLINDER.scene(40, 1.0)?,
+            BenchScene::OpenChannel => Scene::from_json(
+                include_str!("../../scenes/open_channel_re10.json"),
+                "open_channel_re10.json",
+            )?,
+            BenchScene::TaylorGreen => {
+                let case = TaylorGreen::new(400);
+                let mut parameters = case.parameters();
+                parameters.integrator = integrator;
+                return Ok(case.simulation(parameters));
+            }
+        };
+        let mut scene = scene;
+        scene.parameters.integrator = integrator;
+        Ok(scene.build()?.simulation)
+    }
+
+    /// What the table calls it.
+    fn label(self) -> &'static str {
+        match self {
+            BenchScene::Cylinder20 => "cylinder D/Δx=20",
+            BenchScene::Cylinder40 => "cylinder D/Δx=40",
+            BenchScene::OpenChannel => "open channel Re 10",
+            BenchScene::TaylorGreen => "Taylor–Green 400²",
+        }
+    }
+}
 
 /// One measured configuration.
 #[derive(Debug, Clone)]
 pub struct Measurement {
-    /// Particles per side of the box.
-    pub side: usize,
-    /// Particles.
+    /// The scene.
+    pub scene: BenchScene,
+    /// Particles at the end of the timed steps (all kinds).
     pub particles: usize,
     /// Rayon threads.
     pub threads: usize,
@@ -29,50 +86,45 @@ impl Measurement {
     }
 }
 
-/// Runs `warmup` untimed and then `steps` timed steps of the box with
-/// `side`² particles on `threads` threads.
+/// Runs `warmup` untimed and then `steps` timed steps of `scene` on
+/// `threads` threads.
 pub fn measure(
-    side: usize,
+    scene: BenchScene,
     threads: usize,
     integrator: IntegratorChoice,
     warmup: u64,
     steps: u64,
-) -> Measurement {
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .expect("thread pool");
-    pool.install(|| {
-        let case = TaylorGreen::new(side);
-        let mut parameters = case.parameters();
-        parameters.integrator = integrator;
-        let mut sim = case.simulation(parameters);
+) -> Result<Measurement, Box<dyn Error>> {
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
+    let mut sim = scene.simulation(integrator)?;
+    pool.install(|| -> Result<Measurement, StepError> {
         for _ in 0..warmup {
-            sim.step().expect("the benchmark run stays finite");
+            sim.step()?;
         }
         let before = *sim.timers();
         let start = Instant::now();
         for _ in 0..steps {
-            sim.step().expect("the benchmark run stays finite");
+            sim.step()?;
         }
         let seconds = start.elapsed().as_secs_f64();
-        Measurement {
-            side,
+        Ok(Measurement {
+            scene,
             particles: sim.particles().len(),
             threads,
             steps,
             seconds,
             phases: sim.timers().since(&before),
-        }
+        })
     })
+    .map_err(Into::into)
 }
 
 /// Prints a table of measurements with the phase split.
 pub fn print_table(integrator: IntegratorChoice, rows: &[Measurement]) {
-    println!("Taylor–Green box, {integrator:?}, Wendland C2, h = 2Δx, f64");
+    println!("{integrator:?}, f64; particles of every kind (fluid, buffers, images, walls)");
     println!(
-        "{:>9} {:>7} {:>6} {:>14} {:>10} {:>14}  phase split (% of step)",
-        "particles", "threads", "steps", "particle-st/s", "µs/p-step", "µs/p-step/core"
+        "{:<20} {:>9} {:>7} {:>6} {:>13} {:>10} {:>14}  phase split (% of step)",
+        "scene", "particles", "threads", "steps", "particle-st/s", "µs/p-step", "µs/p-step/core"
     );
     for m in rows {
         let total = m.phases.total().as_secs_f64().max(1e-12);
@@ -80,10 +132,12 @@ pub fn print_table(integrator: IntegratorChoice, rows: &[Measurement]) {
             .phases
             .entries()
             .iter()
-            .map(|(name, d)| format!("{name} {:.0}", 100.0 * d.as_secs_f64() / total))
+            .filter(|(_, d)| !d.is_zero())
+            .map(|(name, d)| format!("{name} {:.1}", 100.0 * d.as_secs_f64() / total))
             .collect();
         println!(
-            "{:>9} {:>7} {:>6} {:>14.3e} {:>10.3} {:>14.3}  {}",
+            "{:<20} {:>9} {:>7} {:>6} {:>13.3e} {:>10.3} {:>14.3}  {}",
+            m.scene.label(),
             m.particles,
             m.threads,
             m.steps,
@@ -92,5 +146,27 @@ pub fn print_table(integrator: IntegratorChoice, rows: &[Measurement]) {
             m.us_per_particle_step() * m.threads as f64,
             split.join(", ")
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_open_channel_times_its_walls_and_open_boundaries_apart() {
+        let m = measure(BenchScene::OpenChannel, 1, IntegratorChoice::Leapfrog, 1, 2).unwrap();
+        assert_eq!(m.steps, 2);
+        assert!(m.particles > 3000, "{} particles", m.particles);
+        let p = m.phases;
+        for (name, d) in [
+            ("neighbours", p.neighbours),
+            ("rates", p.rates),
+            ("walls", p.walls),
+            ("open boundaries", p.open_boundaries),
+        ] {
+            assert!(!d.is_zero(), "no time counted in {name}");
+        }
+        assert!(p.other_boundaries.is_zero());
     }
 }

@@ -3,9 +3,10 @@
 
 use clap::{Parser, Subcommand};
 use sph_core::params::IntegratorChoice;
+use sph_validate::bench::{self, BenchScene};
 use sph_validate::registry::{self, Level};
 use sph_validate::report::{write_report, CaseResult};
-use sph_validate::{bench, cfl, snapshot};
+use sph_validate::{cfl, snapshot};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -52,14 +53,18 @@ enum Command {
         #[arg(long, default_value = "output")]
         out: PathBuf,
     },
-    /// Throughput of the Taylor–Green box, by phase, on 1 and 2 threads.
+    /// Fixed-step throughput of the validation scenes, by phase, on 1 and 2
+    /// threads.
     Bench {
-        /// Particles per side of the box (each size is run).
-        #[arg(long, value_delimiter = ',', default_values_t = [100, 400])]
-        sides: Vec<usize>,
+        /// The scenes (each is run).
+        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [BenchScene::Cylinder20, BenchScene::Cylinder40, BenchScene::OpenChannel])]
+        scenes: Vec<BenchScene>,
         /// Thread counts (each is run).
         #[arg(long, value_delimiter = ',', default_values_t = [1, 2])]
         threads: Vec<usize>,
+        /// Untimed steps before the timed ones.
+        #[arg(long, default_value_t = 5)]
+        warmup: u64,
         /// Timed steps per configuration.
         #[arg(long, default_value_t = 20)]
         steps: u64,
@@ -101,17 +106,25 @@ fn main() -> ExitCode {
             out,
         } => run_all(filter.as_deref(), level, (list, candidates), &out),
         Command::Bench {
-            sides,
+            scenes,
             threads,
+            warmup,
             steps,
             integrator,
         } => {
             let integrator = integrator.into();
-            let rows: Vec<_> = sides
-                .iter()
-                .flat_map(|&s| threads.iter().map(move |&t| (s, t)))
-                .map(|(s, t)| bench::measure(s, t, integrator, 2, steps))
-                .collect();
+            let mut rows = Vec::new();
+            for scene in scenes {
+                for &t in &threads {
+                    match bench::measure(scene, t, integrator, warmup, steps) {
+                        Ok(m) => rows.push(m),
+                        Err(e) => {
+                            eprintln!("bench {scene:?} on {t} threads: {e}");
+                            return ExitCode::FAILURE;
+                        }
+                    }
+                }
+            }
             bench::print_table(integrator, &rows);
             ExitCode::SUCCESS
         }
