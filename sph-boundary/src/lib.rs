@@ -9,6 +9,7 @@ pub mod open;
 pub mod walls;
 
 pub use open::{
-    BufferLog, BufferRole, BufferSample, BufferTotals, NonReflecting, OpenBoundary, Prescription, Threshold,
+    BufferLog, BufferRole, BufferSample, BufferTotals, NonReflecting, NonReflectingSurface, OpenBoundary,
+    Prescription, Threshold,
 };
 pub use walls::{wall_particles, ForceHistory, ForceSample, Wall, WallCondition, PENETRATION_DEPTH};

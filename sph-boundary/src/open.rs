@@ -157,6 +157,59 @@ pub struct NonReflecting {
     pub relaxation_time: f64,
 }
 
+/// A non-reflecting free-surface level for a buffer under a free surface:
+/// the long gravity waves that reach it leave the domain, and the slow flow
+/// sees the far-field level η∞.
+///
+/// The long-wave counterpart of [`NonReflecting`]: a shallow-water wave
+/// travelling out along n at c = √(g h∞) carries η' = (h∞/c) u'_n, its
+/// pressure ρ0 g η' uniform over the depth. Before every rate evaluation
+/// the buffer's level is set to
+///
+///   η_b = η∞ + (h∞/c)(ū_n − ũ_n),
+///
+/// with ū_n and its relaxed value ũ_n as in [`NonReflecting`] (the mean of
+/// u·n over the fluid within R upstream of the threshold, relaxed over τ by
+/// the simulated time), heights along the last axis (y in 2D) and
+/// g = |F| along it, as the scenes' hydrostatic field takes them.
+///
+/// Decision: the level is imposed through the pressure, as one uniform
+/// shift of the buffer's evolved pressures that brings their mean to the
+/// mean of ρ0 g (η_b − y_k) over the buffer's particles; their positions,
+/// and so the buffer's own surface, stay free. Held at the hydrostatic
+/// pressure of a fixed level, the outflow of a subcritical channel reflects
+/// the long waves that an imposed inflow sends down it: the open channel at
+/// Re 100 with u and p imposed at its inflow (Eq. 12) grew a quarter-wave
+/// seiche from t√(g/H) ≈ 20 until a particle entered the bed at 53; with
+/// the outflow evolved and only u imposed, nothing set the level and the
+/// fluid count changed by 78 % by t√(g/H) = 100.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NonReflectingSurface {
+    /// η∞: the far-field height of the free surface (m).
+    pub surface: f64,
+    /// h∞: the far-field depth (m), which sets the wave speed √(g h∞).
+    pub depth: f64,
+    /// The relaxation time τ of the mean normal velocity (s).
+    pub relaxation_time: f64,
+}
+
+/// What a buffer's non-reflecting condition holds: a pressure or a level.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Level {
+    Pressure(NonReflecting),
+    Surface(NonReflectingSurface),
+}
+
+impl Level {
+    fn relaxation_time(self) -> f64 {
+        match self {
+            Level::Pressure(c) => c.relaxation_time,
+            Level::Surface(c) => c.relaxation_time,
+        }
+    }
+}
+
 /// One step of a first-order relaxation towards `value` by the fraction
 /// `rate` = Δt/τ (at most all the way), from `previous`, or from `start`
 /// on the first step.
@@ -289,9 +342,9 @@ pub struct OpenBoundary<const D: usize> {
     width: f64,
     velocity: Prescription<D, Vector<D>>,
     pressure: Prescription<D, f64>,
-    /// The characteristic pressure, when the buffer has one (replaces
-    /// `pressure`).
-    non_reflecting: Option<NonReflecting>,
+    /// The characteristic pressure or level, when the buffer has one
+    /// (replaces `pressure`).
+    non_reflecting: Option<Level>,
     /// ũ_n, the relaxed mean normal velocity of the non-reflecting pressure.
     relaxed_velocity: Option<f64>,
     /// The relaxed offset of the buffer's mean pressure from its pressure at
@@ -379,7 +432,21 @@ impl<const D: usize> OpenBoundary<D> {
             "the relaxation time must be positive, got {}",
             condition.relaxation_time
         );
-        self.non_reflecting = Some(condition);
+        self.non_reflecting = Some(Level::Pressure(condition));
+        self.pressure = Prescription::Evolved;
+        self
+    }
+
+    /// Gives the buffer the non-reflecting free-surface level of
+    /// [`NonReflectingSurface`] (in place of [`OpenBoundary::pressure`]).
+    pub fn non_reflecting_surface(mut self, condition: NonReflectingSurface) -> Self {
+        assert!(
+            condition.relaxation_time > 0.0 && condition.depth > 0.0,
+            "the relaxation time and the depth must be positive, got {} and {}",
+            condition.relaxation_time,
+            condition.depth
+        );
+        self.non_reflecting = Some(Level::Surface(condition));
         self.pressure = Prescription::Evolved;
         self
     }
@@ -604,16 +671,57 @@ impl<const D: usize> OpenBoundary<D> {
         }
     }
 
-    /// The pressure of [`NonReflecting`] on every buffer particle, from the
-    /// mean u·n of the fluid within R upstream of the threshold (where the
-    /// waves arrive from; the buffer's own particles, whose pressure is
-    /// held, feel no gradient to move with a wave).
-    fn impose_non_reflecting(
-        &mut self,
-        particles: &mut Particles<D>,
-        ctx: &HookContext<D>,
-        c: NonReflecting,
-    ) {
+    /// The pressure of [`NonReflecting`], or the level of
+    /// [`NonReflectingSurface`], on every buffer particle, from the mean u·n
+    /// of the fluid within R upstream of the threshold (where the waves
+    /// arrive from; the buffer's own particles, whose pressure is held, feel
+    /// no gradient to move with a wave).
+    fn impose_non_reflecting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>, level: Level) {
+        let Some(mean) = self.upstream_normal_velocity(particles) else {
+            return;
+        };
+        let elapsed = self.relaxed_at.map_or(0.0, |t| (ctx.time - t).max(0.0));
+        self.relaxed_at = Some(ctx.time);
+        let rate = elapsed / level.relaxation_time();
+        let mut relaxed = relax(self.relaxed_velocity, mean, mean, rate);
+        if let Some(start) = &ctx.parameters.start_acceleration {
+            relaxed += start
+                .velocity_change(ctx.time - elapsed, ctx.time)
+                .dot(&self.threshold.normal);
+        }
+        self.relaxed_velocity = Some(relaxed);
+        if self.slots.is_empty() {
+            return;
+        }
+        let prm = ctx.parameters;
+        let shift = match level {
+            Level::Pressure(c) => {
+                let target = c.pressure + prm.reference_density * prm.sound_speed * (mean - relaxed);
+                target - self.threshold_pressure(particles, rate)
+            }
+            Level::Surface(c) => {
+                let g = prm.body_force[D - 1].abs();
+                let surface = c.surface + (c.depth / g).sqrt() * (mean - relaxed);
+                let weight = prm.reference_density * g;
+                let n = self.slots.len() as f64;
+                let deficit: f64 = self
+                    .slots
+                    .iter()
+                    .map(|&i| weight * (surface - particles.position[i][D - 1]) - particles.pressure[i])
+                    .sum();
+                deficit / n
+            }
+        };
+        for &i in &self.slots {
+            let p = particles.pressure[i] + shift;
+            particles.pressure[i] = p;
+            particles.density[i] = ctx.eos.density(p);
+        }
+    }
+
+    /// ū_n: the mean of u·n over the fluid within R upstream of the
+    /// threshold; none where no fluid is there.
+    fn upstream_normal_velocity(&self, particles: &Particles<D>) -> Option<f64> {
         let n = self.threshold.normal;
         let (mut sum, mut count) = (0.0, 0usize);
         for i in 0..particles.len() {
@@ -628,29 +736,7 @@ impl<const D: usize> OpenBoundary<D> {
                 count += 1;
             }
         }
-        if count == 0 {
-            return;
-        }
-        let mean = sum / count as f64;
-        let elapsed = self.relaxed_at.map_or(0.0, |t| (ctx.time - t).max(0.0));
-        self.relaxed_at = Some(ctx.time);
-        let rate = elapsed / c.relaxation_time;
-        let mut relaxed = relax(self.relaxed_velocity, mean, mean, rate);
-        if let Some(start) = &ctx.parameters.start_acceleration {
-            relaxed += start.velocity_change(ctx.time - elapsed, ctx.time).dot(&n);
-        }
-        self.relaxed_velocity = Some(relaxed);
-        let prm = ctx.parameters;
-        let target = c.pressure + prm.reference_density * prm.sound_speed * (mean - relaxed);
-        if self.slots.is_empty() {
-            return;
-        }
-        let current = self.threshold_pressure(particles, rate);
-        for &i in &self.slots {
-            let p = particles.pressure[i] + target - current;
-            particles.pressure[i] = p;
-            particles.density[i] = ctx.eos.density(p);
-        }
+        (count > 0).then(|| sum / count as f64)
     }
 
     /// The buffer's pressure at its threshold: the mean pressure of its

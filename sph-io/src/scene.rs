@@ -12,8 +12,8 @@
 
 use serde::{Deserialize, Serialize};
 use sph_boundary::{
-    wall_particles, BufferLog, BufferRole, ForceHistory, NonReflecting, OpenBoundary, Prescription,
-    Threshold, Wall, WallCondition,
+    wall_particles, BufferLog, BufferRole, ForceHistory, NonReflecting, NonReflectingSurface, OpenBoundary,
+    Prescription, Threshold, Wall, WallCondition,
 };
 use sph_core::prelude::*;
 use sph_geometry::{
@@ -265,6 +265,10 @@ pub enum Mode<F> {
     /// The pressure only: the non-reflecting (characteristic) pressure of
     /// sph_boundary's [`NonReflecting`], `{"pressure": p∞, "relaxation_time": τ}`.
     NonReflecting(NonReflecting),
+    /// The pressure only, under a free surface: the non-reflecting level of
+    /// sph_boundary's [`NonReflectingSurface`], `{"surface": η∞, "depth": h∞,
+    /// "relaxation_time": τ}`.
+    NonReflectingSurface(NonReflectingSurface),
 }
 
 /// An inflow or outflow buffer.
@@ -528,11 +532,12 @@ impl Scene {
                     return Err(refuse(at("half_width"), h, "must be positive"));
                 }
             }
-            if matches!(b.velocity, Mode::NonReflecting(_)) {
+            if matches!(b.velocity, Mode::NonReflecting(_) | Mode::NonReflectingSurface(_)) {
                 return Err(refuse(
                     at("velocity"),
                     "non_reflecting",
-                    "non_reflecting sets the pressure only; the velocity is evolved, prescribed, at_start or frozen",
+                    "non_reflecting and non_reflecting_surface set the pressure only; the velocity is \
+                     evolved, prescribed, at_start or frozen",
                 ));
             }
             if b.guided && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen) {
@@ -555,6 +560,22 @@ impl Scene {
                         at("pressure.non_reflecting"),
                         c,
                         "relaxation_time must be finite and > 0, pressure finite",
+                    ));
+                }
+            }
+            if let Mode::NonReflectingSurface(c) = b.pressure {
+                if self.parameters.free_surface.is_none() {
+                    return Err(refuse(
+                        at("pressure"),
+                        "non_reflecting_surface",
+                        "a free-surface level needs parameters.free_surface; without one use non_reflecting",
+                    ));
+                }
+                if !positive(c.relaxation_time) || !positive(c.depth) || !c.surface.is_finite() {
+                    return Err(refuse(
+                        at("pressure.non_reflecting_surface"),
+                        c,
+                        "relaxation_time and depth must be finite and > 0, surface finite",
                     ));
                 }
             }
@@ -722,6 +743,7 @@ impl Scene {
                 }
                 match b.pressure {
                     Mode::NonReflecting(condition) => buffer.non_reflecting(condition),
+                    Mode::NonReflectingSurface(condition) => buffer.non_reflecting_surface(condition),
                     _ => buffer,
                 }
             })
@@ -774,7 +796,9 @@ fn vector_mode(mode: &Mode<VectorField>) -> Prescription<2, Vector<2>> {
             let f = f.clone();
             Prescription::AtStart(std::boxed::Box::new(move |x, t| f.at(x, t)))
         }
-        Mode::NonReflecting(_) => unreachable!("validate() refuses a non-reflecting velocity"),
+        Mode::NonReflecting(_) | Mode::NonReflectingSurface(_) => {
+            unreachable!("validate() refuses a non-reflecting velocity")
+        }
     }
 }
 
@@ -784,6 +808,6 @@ fn scalar_mode(mode: &Mode<ScalarField>, prm: &Parameters<2>) -> Prescription<2,
         Mode::Frozen => Prescription::Frozen,
         Mode::Prescribed(f) => Prescription::Prescribed(std::boxed::Box::new(f.function(prm))),
         Mode::AtStart(f) => Prescription::AtStart(std::boxed::Box::new(f.function(prm))),
-        Mode::NonReflecting(_) => Prescription::Evolved,
+        Mode::NonReflecting(_) | Mode::NonReflectingSurface(_) => Prescription::Evolved,
     }
 }

@@ -242,6 +242,24 @@ fn a_non_reflecting_velocity_is_refused() {
 }
 
 #[test]
+fn a_free_surface_level_needs_a_free_surface_and_a_positive_depth() {
+    let level = json!({ "non_reflecting_surface": { "surface": 1.0, "depth": 1.0, "relaxation_time": 5.0 } });
+    let mut scene = repository_scene("cylinder_re200.json");
+    scene["open_boundaries"][1]["pressure"] = level.clone();
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1].pressure", "{e}");
+    assert!(e.allowed.contains("parameters.free_surface"), "{e}");
+    let mut scene = repository_scene("open_channel_re100.json");
+    scene["open_boundaries"][1]["pressure"] = level;
+    build(&scene).expect("the level is accepted under a free surface");
+    scene["open_boundaries"][1]["pressure"]["non_reflecting_surface"]["depth"] = json!(0.0);
+    assert_eq!(
+        refused(&scene).field,
+        "open_boundaries[1].pressure.non_reflecting_surface"
+    );
+}
+
+#[test]
 fn a_guided_buffer_is_refused_under_a_free_surface_and_with_a_held_velocity() {
     let mut scene = repository_scene("open_channel_re10.json");
     scene["open_boundaries"][1]["guided"] = json!(true);

@@ -126,7 +126,11 @@ pub const SMOKE_STEPS: usize = 5;
 
 /// Every registered case, in report order.
 pub fn all_cases() -> Vec<&'static dyn Case> {
-    vec![&cases::taylor_green::CASE, &cases::open_channel::RE10]
+    vec![
+        &cases::taylor_green::CASE,
+        &cases::open_channel::RE10,
+        &cases::open_channel::RE100,
+    ]
 }
 
 /// Cases written but not yet in the gate, run by `all --candidates`: what

@@ -1,7 +1,9 @@
 //! Case 1 of the paper (§4.1, DESIGN.md §5): viscous flow in an open channel
-//! of depth H = 1 and length L = 2H on a bed of slope s0 = 0.001, between an
-//! inflow whose u and p are imposed (Eq. 12) and an evolved outflow, with a
-//! free surface. The exact profile is Eq. 9, u(y) = g s0 (2Hy − y²)/(2ν).
+//! of depth H = 1 and length L = 2H on a bed of slope s0 = 0.001, with a
+//! free surface, between an inflow and an outflow (the paper imposes u and p
+//! at the inflow, Eq. 12, and evolves the outflow; what the scenes impose is
+//! decided at [`RE10`] and [`RE100`]). The exact profile is Eq. 9,
+//! u(y) = g s0 (2Hy − y²)/(2ν).
 //!
 //! Metrics: the MSEP of Eq. 13 at x = H every t√(g/H) = 1 up to 100 (the
 //! paper's Figs. 5 and 6), the profiles at x = 0, H, 2H at the end (Fig. 4),
@@ -60,6 +62,15 @@ struct Tolerances {
     profile: f64,
 }
 
+/// The paper's resolution, 32 across (Δx = H/32, its H/31.25 rounded to
+/// whole rows), with the issue's tolerances: MSEP ≤ 0.15 % at x = H, every
+/// profile within 5 % of u(H).
+const THE_PAPERS: Tolerances = Tolerances {
+    across: 32,
+    msep: 0.0015,
+    profile: 0.05,
+};
+
 /// The largest relative change of the fluid count and mass over the run:
 /// 1 %, the bookkeeping of the open-boundary issue (the level sinks by less
 /// than 0.2 % of H with the walls keeping their volume).
@@ -81,29 +92,49 @@ const COUNT_TOLERANCE: f64 = 0.01;
 /// (mean 0.02 %), profiles 0.49 / 0.42 / 0.42 % of u(H) at x = 0, H, 2H,
 /// fluid count within 0.24 %; with u and p imposed, max MSEP 0.27 %
 /// (spikes of one sample at t√(g/H) = 30 and 96, mean 0.05 %), profiles
-/// 0.51 / 1.12 / 1.63 %, count within 0.39 %. Both levels keep the issue's
-/// 0.15 % (the paper reports about 0.1 %).
-///
-/// Not registered: Re = 100 (`scenes/open_channel_re100.json`). With u and
-/// p imposed a quarter-wave seiche between inflow and outflow grows from
-/// t√(g/H) ≈ 20 (MSEP 0.77 % at 30) until a particle enters the bed at 53;
-/// with u only the level drifts and the fluid count changes by 78 % by 100.
+/// 0.51 / 1.12 / 1.63 %, count within 0.39 %; with u only and the outflow
+/// holding the non-reflecting level of Re = 100, max MSEP 0.09 %, profiles
+/// 0.49 / 0.70 / 0.64 %, count within 0.39 %: no better, so the outflow here
+/// stays evolved. Both levels keep the issue's 0.15 % (the paper reports
+/// about 0.1 %).
 pub static RE10: OpenChannel = OpenChannel {
     name: "open-channel-re10",
     description: "Open-channel flow, Re = 10 (§4.1): MSEP at x = H over time, profiles at x = 0, H, 2H \
                   against Eq. 9",
     scene: include_str!("../../../scenes/open_channel_re10.json"),
     paper_msep: quoted::PAPER_OPEN_CHANNEL_MSEP_RE10,
-    quick: Tolerances {
-        across: 32,
-        msep: 0.0015,
-        profile: 0.05,
-    },
-    paper: Tolerances {
-        across: 32,
-        msep: 0.0015,
-        profile: 0.05,
-    },
+    quick: THE_PAPERS,
+    paper: THE_PAPERS,
+};
+
+/// Re = 100. Both levels run the paper's resolution, 32 across, to
+/// t√(g/H) = 100 (3008 particles, 16 000 steps), with the issue's
+/// tolerances, as Re = 10 does (whose coarser resolutions fail).
+///
+/// Decision (the scene's ends): u imposed at the inflow, its pressure
+/// evolved, as at Re = 10, and the outflow holds the non-reflecting
+/// free-surface level η∞ = H (`sph_boundary::NonReflectingSurface`,
+/// τ = 5 s, about 1.6 periods of the channel's quarter-wave seiche). At
+/// Re = 10 the viscosity damps the long surface waves that the ends
+/// reflect; at Re = 100 it does not. Measured at 32 across, to
+/// t√(g/H) = 100 (max MSEP at x = H; profile errors at x = 0, H, 2H in units
+/// of u(H); largest change of the fluid count):
+///
+/// | inflow | outflow | max MSEP | profiles | count |
+/// |---|---|---|---|---|
+/// | u | non-reflecting level, τ = 5 s | 0.02 % | 0.49 / 0.49 / 0.50 % | 0.44 % |
+/// | u | the level η∞ held (τ → 0) | 3.05 % (seiche from t√(g/H) ≈ 40) | 0.52 / 2.68 / 5.89 % | 2.05 % |
+/// | u and p (Eq. 12) | non-reflecting level, τ = 5 s | 3.39 % (from ≈ 50) | 1.15 / 4.21 / 2.81 % | 1.90 % |
+/// | u and p (Eq. 12) | evolved (the paper's) | a quarter-wave seiche from t√(g/H) ≈ 20 (0.77 % at 30); a particle enters the bed at 53 | – | – |
+/// | u | evolved | the level drifts: the fluid count changes by 78 % by 100 | – | – |
+pub static RE100: OpenChannel = OpenChannel {
+    name: "open-channel-re100",
+    description: "Open-channel flow, Re = 100 (§4.1): MSEP at x = H over time, profiles at x = 0, H, 2H \
+                  against Eq. 9",
+    scene: include_str!("../../../scenes/open_channel_re100.json"),
+    paper_msep: quoted::PAPER_OPEN_CHANNEL_MSEP_RE100,
+    quick: THE_PAPERS,
+    paper: THE_PAPERS,
 };
 
 /// The flow of a scene: its viscosity and body force give the exact profile.
