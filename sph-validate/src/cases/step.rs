@@ -23,11 +23,32 @@
 //! non-reflecting level at the threshold and relaxed over the simulated
 //! time): Re = 389 runs to t = 600 (8164 steps) with the flow died away
 //! (nowhere reversed one Δx above the bottom wall, so x_r is undefined;
-//! profiles 68–80 % off; mass error 1.82 %); Re = 100 stops at t = 850.5
-//! (step 2430), a particle entering the bed at the outflow (x = 97.5). The
-//! inflow whose velocity evolves is what fails: with the parabola
-//! prescribed throughout, the Re = 389 channel keeps its flux. The quick tolerances below are the paper-level ones until
-//! a run measures the convergence they must be derived from.
+//! profiles 68–80 % off; mass error 1.82 %). The inflow whose velocity
+//! evolves is what fails: with the parabola prescribed throughout, the
+//! Re = 389 channel keeps its flux.
+//!
+//! Re = 100 with its inflow pressure evolved stopped at t = 850.5 (step
+//! 2430), a particle entering the bed at the outflow (x = 97.5), the flow
+//! at 0.01–0.04 of U_avg = 0.14: the inflow's pressure had fallen until the
+//! gradient balanced the body force. With the outflow's non-reflecting level
+//! p_b at the inflow too (the scene now), the flow develops: the mean
+//! velocity entering the inflow, averaged over t ∈ [k, k + 100], is 0.022,
+//! 0.022, 0.027, 0.040, 0.046, 0.054, 0.059, 0.065, 0.071, 0.076, 0.082,
+//! 0.087 for k = 0 … 1100; the case stops at t = 1583.75 (step 4525), a
+//! fluid particle entering the top wall at x = 97.1, beside the outflow.
+//! The spin-up is slow because the levels resist an accelerating flow:
+//! ũ_n lags ū_n by τ dū/dt, so each level sits ρ0c0τ dū/dt against the
+//! acceleration, as if the channel carried 2c0τ/L = 2.1 times its own
+//! inertia (measured at t = 500: the fluid beside the inflow at 0.087, the
+//! outflow's at 0.105, for p_b = 0.1; the body force's gL = 0.037). With
+//! τ = 30 it reached 0.080 by t = 700 and stopped at t = 807 (a particle
+//! into the bed at x = 97.5); with τ = 10, 0.099 by t = 500, and at
+//! t = 651.7 two outflow particles stood at the same position (density not
+//! finite); with the buffers' difference form of the pressure term, a
+//! density 10 % off at step 328. The outflow beside its walls is what
+//! stops every variant. The quick tolerances below are the issue's
+//! paper-level ones until a run measures the convergence they must be
+//! derived from.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
