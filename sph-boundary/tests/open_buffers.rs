@@ -3,9 +3,10 @@
 //! buffer particle R beyond it with its state; one past the far end is
 //! deleted exactly once, when an image takes its place; a fluid particle that enters a buffer joins it;
 //! prescribed quantities hold against the rates; every buffer particle has
-//! one image R beyond it. Hooks are called directly.
+//! one image R beyond it; a free-surface level sets the buffer's mean
+//! pressure. Hooks are called directly.
 
-use sph_boundary::{BufferRole, OpenBoundary, Prescription, Threshold};
+use sph_boundary::{BufferRole, NonReflectingSurface, OpenBoundary, Prescription, Threshold};
 use sph_core::prelude::*;
 use sph_core::rates::Rates;
 
@@ -404,4 +405,51 @@ fn a_buffer_narrower_than_the_kernel_support_is_refused_with_both_widths() {
     assert!(text.contains("R = κh = 4.000000e-1 m"), "{text}");
     let mut wide = inflow();
     assert!(wide.before_neighbours(&mut particles, &ctx).is_ok());
+}
+
+/// The free-surface level shifts the buffer's pressures together so that
+/// their mean is the hydrostatic pressure of η∞ + √(h∞/g)(ū_n − ũ_n): at the
+/// first evaluation ũ_n = ū_n, the level is η∞; a wave that raises the
+/// fluid's u·n upstream by u' raises it by √(h∞/g) u' (1 − Δt/τ), ũ_n having
+/// relaxed by Δt/τ towards it.
+#[test]
+fn a_free_surface_level_sets_the_mean_hydrostatic_pressure_of_the_buffer() {
+    let (mut prm, periodic) = (parameters(), Periodicity::none());
+    prm.body_force = Vector::<2>::new(0.0, -9.81);
+    let level = NonReflectingSurface {
+        surface: 0.3,
+        depth: 0.3,
+        relaxation_time: 1.0,
+    };
+    let mut outlet = outflow().non_reflecting_surface(level);
+    let mut particles = Particles::new();
+    for (k, y) in [0.05, 0.15, 0.25].into_iter().enumerate() {
+        particles.push(particle(0.9, y, ParticleKind::Fluid, 0));
+        let mut p = particle(1.15, y, ParticleKind::Outflow, 2);
+        p.pressure = 10.0 * k as f64;
+        particles.push(p);
+    }
+    let buffer: Vec<usize> = (0..6).filter(|i| i % 2 == 1).collect();
+    let weight = prm.reference_density * 9.81;
+    let mean_pressure = |p: &Particles<2>| buffer.iter().map(|&i| p.pressure[i]).sum::<f64>() / 3.0;
+    let ctx = context(&prm, &periodic, 0.0);
+    outlet.before_neighbours(&mut particles, &ctx).unwrap();
+    assert!((mean_pressure(&particles) - weight * (0.3 - 0.15)).abs() < 1e-9);
+    assert!(
+        (particles.pressure[3] - particles.pressure[1] - 10.0).abs() < 1e-9,
+        "one shift for every particle"
+    );
+    for &i in &buffer {
+        assert!((ctx.eos.pressure(particles.density[i]) - particles.pressure[i]).abs() < 1e-6);
+    }
+    let wave = 0.05;
+    for i in (0..6).filter(|i| i % 2 == 0) {
+        particles.velocity[i].x += wave;
+    }
+    let dt = 0.1;
+    outlet
+        .before_neighbours(&mut particles, &context(&prm, &periodic, dt))
+        .unwrap();
+    let raised = (0.3_f64 / 9.81).sqrt() * wave * (1.0 - dt / level.relaxation_time);
+    assert!((mean_pressure(&particles) - weight * (0.3 + raised - 0.15)).abs() < 1e-9);
 }
