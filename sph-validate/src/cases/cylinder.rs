@@ -44,6 +44,20 @@
 //! against the grid's 1.14–1.18 and C_L noise of standard deviation
 //! 0.12–0.22, no growing mode; its drag rises from tU/D ≈ 18 (1.21–1.30
 //! by 20), later than the grid's, whose shedding a spin pulse set off.
+//!
+//! D/Δx = 20 run on to tU/D = 55 (`sph-validate run` on the scene at
+//! Δx = D/20, one thread, 14 700 steps, about 2 h 10 min beside other jobs)
+//! sheds without a trigger: C_D over tU/D ∈ [20, 25] … [50, 55] = 1.379,
+//! 1.433, 1.474, 1.519, 1.531, 1.533, 1.535, and with this case's statistics
+//! (the definitions of `metrics::shedding`, smoothing 0.25 D/U, applied to
+//! the run's `force_wall_2.csv`) over the four periods
+//! tU/D ∈ [35.9, 54.9]: mean C_D 1.531, C_L amplitude 0.864, St 0.210,
+//! against the grid's 1.493, 0.793, 0.209 (+2.5 %, +8.9 %, +0.5 %: within
+//! the issue's paper-level 5 %, 10 %, 5 %, at half the paper's resolution);
+//! the fluid mass changed by +0.15 % (47 668 → 47 739 particles). It costs
+//! about an hour on 2 cores, four times the quick level's budget for every
+//! case, so the case stays a candidate: the quick level needs the speed of
+//! the performance issue or a shorter protocol.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
