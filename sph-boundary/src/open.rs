@@ -694,10 +694,12 @@ impl<const D: usize> OpenBoundary<D> {
             return;
         }
         let prm = ctx.parameters;
-        let shift = match level {
+        // p + target − level, in that order, as before the surface level
+        // came in (the same results bit for bit); the surface's shift whole.
+        let (raise, lower) = match level {
             Level::Pressure(c) => {
                 let target = c.pressure + prm.reference_density * prm.sound_speed * (mean - relaxed);
-                target - self.threshold_pressure(particles, rate)
+                (target, self.threshold_pressure(particles, rate))
             }
             Level::Surface(c) => {
                 let g = prm.body_force[D - 1].abs();
@@ -709,11 +711,11 @@ impl<const D: usize> OpenBoundary<D> {
                     .iter()
                     .map(|&i| weight * (surface - particles.position[i][D - 1]) - particles.pressure[i])
                     .sum();
-                deficit / n
+                (deficit / n, 0.0)
             }
         };
         for &i in &self.slots {
-            let p = particles.pressure[i] + shift;
+            let p = particles.pressure[i] + raise - lower;
             particles.pressure[i] = p;
             particles.density[i] = ctx.eos.density(p);
         }

@@ -84,13 +84,13 @@ impl Kernel for QuinticSpline {
     }
     #[inline(always)]
     fn shape_derivative(q: f64) -> f64 {
-        let [a4, b4, c4] = quintic_fourth_powers(q);
+        let [a4, b4, c4] = quintic_pieces(q).map(fourth_power);
         -5.0 * a4 + 30.0 * b4 - 75.0 * c4
     }
     #[inline(always)]
     fn shape_and_derivative_over_q(q: f64) -> (f64, f64) {
-        let [a4, b4, c4] = quintic_fourth_powers(q);
         let [a, b, c] = quintic_pieces(q);
+        let [a4, b4, c4] = [a, b, c].map(fourth_power);
         let f = a4 * a - 6.0 * (b4 * b) + 15.0 * (c4 * c);
         (f, (-5.0 * a4 + 30.0 * b4 - 75.0 * c4) / q)
     }
@@ -109,10 +109,10 @@ fn quintic_pieces(q: f64) -> [f64; 3] {
     [(3.0 - q).max(0.0), (2.0 - q).max(0.0), (1.0 - q).max(0.0)]
 }
 
-/// The fourth powers of [`quintic_pieces`], multiplied as x·x·x·x.
+/// x⁴, multiplied as x·x·x·x (so that x⁴·x is the x⁵ of x·x·x·x·x, bit for bit).
 #[inline(always)]
-fn quintic_fourth_powers(q: f64) -> [f64; 3] {
-    quintic_pieces(q).map(|x| x * x * x * x)
+fn fourth_power(x: f64) -> f64 {
+    x * x * x * x
 }
 
 /// Cubic B-spline: f(q) = 1 − 3q²/2 + 3q³/4 (q < 1), (2 − q)³/4 (1 ≤ q < 2),

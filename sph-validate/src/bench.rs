@@ -7,11 +7,11 @@
 //! of the split.
 
 use crate::cases::cylinder::CASE as CYLINDER;
+use crate::cases::open_channel::RE10 as OPEN_CHANNEL;
 use crate::cases::taylor_green::TaylorGreen;
 use sph_core::params::IntegratorChoice;
 use sph_core::prelude::*;
 use sph_core::timers::PhaseTimers;
-use sph_io::Scene;
 use std::error::Error;
 use std::time::Instant;
 
@@ -32,13 +32,10 @@ pub enum BenchScene {
 impl BenchScene {
     /// A ready-to-run simulation of the scene with `integrator`.
     fn simulation(self, integrator: IntegratorChoice) -> Result<Simulation<2>, Box<dyn Error>> {
-        let scene = match self {
+        let mut scene = match self {
             BenchScene::Cylinder20 => CYLINDER.scene(20, 1.0)?,
             BenchScene::Cylinder40 => CYLINDER.scene(40, 1.0)?,
-            BenchScene::OpenChannel => Scene::from_json(
-                include_str!("../../scenes/open_channel_re10.json"),
-                "open_channel_re10.json",
-            )?,
+            BenchScene::OpenChannel => OPEN_CHANNEL.scene(32, 1.0)?,
             BenchScene::TaylorGreen => {
                 let case = TaylorGreen::new(400);
                 let mut parameters = case.parameters();
@@ -46,7 +43,6 @@ impl BenchScene {
                 return Ok(case.simulation(parameters));
             }
         };
-        let mut scene = scene;
         scene.parameters.integrator = integrator;
         Ok(scene.build()?.simulation)
     }
