@@ -454,6 +454,42 @@ struct Block<const D: usize> {
     pairs: Vec<Pair<D>>,
     /// Every particle of the stencil of one particle, within R packed first.
     scratch: Vec<Candidate<D>>,
+    /// W and (dW/dr)/r of the packed candidates, one array each.
+    kernel_values: KernelValues,
+}
+
+/// The kernel values of one particle's packed candidates as plain arrays of
+/// f64, so that their loop compiles to vector instructions.
+#[derive(Debug, Clone, Default)]
+struct KernelValues {
+    distance: Vec<f64>,
+    value: Vec<f64>,
+    gradient_factor: Vec<f64>,
+}
+
+impl KernelValues {
+    /// Evaluates the kernel at the distances of `candidates`.
+    #[inline(always)]
+    fn evaluate<K: Kernel, const D: usize>(
+        &mut self,
+        candidates: &[Candidate<D>],
+        kernel: &ScaledKernel<K, D>,
+    ) {
+        let n = candidates.len();
+        self.distance.clear();
+        self.distance
+            .extend(candidates.iter().map(|c| c.distance_squared.sqrt()));
+        self.value.resize(n, 0.0);
+        self.gradient_factor.resize(n, 0.0);
+        for ((r, w), g) in self
+            .distance
+            .iter()
+            .zip(&mut self.value)
+            .zip(&mut self.gradient_factor)
+        {
+            (*w, *g) = kernel.value_and_gradient_factor(*r);
+        }
+    }
 }
 
 /// The neighbours of every particle within R (excluding itself).
@@ -545,6 +581,7 @@ impl<const D: usize> Block<D> {
             starts,
             pairs,
             scratch,
+            kernel_values,
         } = self;
         starts.clear();
         starts.push(0);
@@ -568,15 +605,19 @@ impl<const D: usize> Block<D> {
                     n += (distance_squared < r2 && j as usize != i) as usize;
                 }
             });
-            pairs.extend(scratch[..n].iter().map(|c| {
-                let (w, gradient_factor) = kernel.value_and_gradient_factor(c.distance_squared.sqrt());
-                Pair {
-                    j: c.j,
-                    w,
-                    gradient_factor,
-                    r_ij: c.r_ij,
-                }
-            }));
+            kernel_values.evaluate(&scratch[..n], kernel);
+            let values = kernel_values.value.iter().zip(&kernel_values.gradient_factor);
+            pairs.extend(
+                scratch[..n]
+                    .iter()
+                    .zip(values)
+                    .map(|(c, (&w, &gradient_factor))| Pair {
+                        j: c.j,
+                        w,
+                        gradient_factor,
+                        r_ij: c.r_ij,
+                    }),
+            );
             starts.push(pairs.len() as u32);
         }
     }
