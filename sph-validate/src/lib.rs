@@ -1,7 +1,7 @@
 //! # sph-validate
 //!
 //! The validation harness: every case against its reference, with its cost,
-//! a report, the throughput benchmark and the time-step stability search.
+//! a report, the throughput benchmark, the sweeps of error against cost and the time-step stability search.
 
 pub mod bench;
 pub mod cases;
@@ -13,3 +13,4 @@ pub mod registry;
 pub mod report;
 pub mod run;
 pub mod snapshot;
+pub mod sweep;

@@ -1,11 +1,13 @@
 //! `sph-validate`: run the validation cases, the benchmark and the
-//! time-step stability search.
+//! time-step stability search, the sweeps of error against cost.
 
 use clap::{Parser, Subcommand};
+use sph_core::kernel::KernelChoice;
 use sph_core::params::IntegratorChoice;
 use sph_validate::bench::{self, BenchScene};
 use sph_validate::registry::{self, Level};
 use sph_validate::report::{write_report, CaseResult};
+use sph_validate::sweep::{self, Numerics};
 use sph_validate::{cfl, snapshot};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -28,6 +30,24 @@ impl From<Integrator> for IntegratorChoice {
         match i {
             Integrator::Leapfrog => IntegratorChoice::Leapfrog,
             Integrator::Rk4 => IntegratorChoice::RungeKutta4,
+        }
+    }
+}
+
+/// The kernels a sweep can take (`sph_core::kernel::KernelChoice`).
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Kernel {
+    WendlandC2,
+    QuinticSpline,
+    CubicSpline,
+}
+
+impl From<Kernel> for KernelChoice {
+    fn from(k: Kernel) -> Self {
+        match k {
+            Kernel::WendlandC2 => KernelChoice::WendlandC2,
+            Kernel::QuinticSpline => KernelChoice::QuinticSpline,
+            Kernel::CubicSpline => KernelChoice::CubicSpline,
         }
     }
 }
@@ -84,6 +104,25 @@ enum Command {
         #[arg(long)]
         resume: bool,
     },
+    /// Error against cost: one case at several resolutions with each kernel
+    /// and integrator; writes OUT/sweep-CASE/sweep.csv and sweep.png and
+    /// prints the observed convergence orders.
+    Sweep {
+        /// The case (taylor-green, open-channel-re10, open-channel-re100).
+        case: String,
+        /// Resolutions in the case's unit (default: the case's three).
+        #[arg(long, value_delimiter = ',')]
+        resolutions: Vec<usize>,
+        /// Kernels, each at its customary h/Δx.
+        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Kernel::WendlandC2, Kernel::QuinticSpline, Kernel::CubicSpline])]
+        kernels: Vec<Kernel>,
+        /// Integrators, each at its default Courant number.
+        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Integrator::Leapfrog, Integrator::Rk4])]
+        integrators: Vec<Integrator>,
+        /// Output folder.
+        #[arg(long, default_value = "output")]
+        out: PathBuf,
+    },
     /// The largest stable Courant number of each integrator (bisection on
     /// the Taylor–Green vortex).
     Cfl {
@@ -129,6 +168,24 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Run { scene, out, resume } => run_one(&scene, &out, resume),
+        Command::Sweep {
+            case,
+            resolutions,
+            kernels,
+            integrators,
+            out,
+        } => {
+            let numerics: Vec<Numerics> = kernels
+                .iter()
+                .flat_map(|&k| {
+                    integrators.iter().map(move |&i| Numerics {
+                        kernel: k.into(),
+                        integrator: i.into(),
+                    })
+                })
+                .collect();
+            run_sweep_of(&case, &resolutions, &numerics, &out)
+        }
         Command::Cfl { side, iterations } => {
             for (integrator, low, high) in [
                 (IntegratorChoice::Leapfrog, 0.5, 3.0),
@@ -183,6 +240,9 @@ fn run_all(
         eprintln!("cannot write the report into {}: {e}", out.display());
         return ExitCode::FAILURE;
     }
+    if level == Level::Paper && !candidates {
+        run_paper_sweeps(filter, out);
+    }
     let failed = results.iter().filter(|r| !r.passed()).count();
     println!("report: {}", out.join("report.md").display());
     println!("validation: {} passed, {failed} failed", results.len() - failed);
@@ -190,6 +250,46 @@ fn run_all(
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE
+    }
+}
+
+/// The paper level's sweeps: every case with one that the filter selects,
+/// at its default resolutions, with every kernel and integrator. They
+/// report; they do not gate.
+fn run_paper_sweeps(filter: Option<&str>, out: &std::path::Path) {
+    let numerics = Numerics::every();
+    for case in sweep::sweepable() {
+        if filter.is_some_and(|f| !case.name().contains(f)) {
+            continue;
+        }
+        eprintln!("sweeping {}", case.name());
+        let folder = out.join(format!("sweep-{}", case.name()));
+        if let Err(e) = sweep::run_sweep(case, &case.default_resolutions(), &numerics, &folder) {
+            eprintln!("sweep {}: {e}", case.name());
+        }
+    }
+}
+
+fn run_sweep_of(name: &str, resolutions: &[usize], numerics: &[Numerics], out: &std::path::Path) -> ExitCode {
+    let Some(case) = sweep::find(name) else {
+        let names: Vec<_> = sweep::sweepable().iter().map(|s| s.name()).collect();
+        eprintln!(
+            "no sweep for case {name:?}; the cases with one: {}",
+            names.join(", ")
+        );
+        return ExitCode::FAILURE;
+    };
+    let resolutions = if resolutions.is_empty() {
+        case.default_resolutions()
+    } else {
+        resolutions.to_vec()
+    };
+    match sweep::run_sweep(case, &resolutions, numerics, &out.join(format!("sweep-{name}"))) {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("sweep {name}: {e}");
+            ExitCode::FAILURE
+        }
     }
 }
 

@@ -19,7 +19,8 @@
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
-use crate::registry::{Case, Check, Level, Outcome};
+use crate::registry::{Case, Check, Cost, Level, Outcome};
+use crate::sweep::{Numerics, Sweep};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::quoted;
 use sph_core::prelude::*;
@@ -202,6 +203,31 @@ impl OpenChannel {
         Ok(scene)
     }
 
+    /// Runs `scene` to t√(g/H) = END, sampling the MSEP history every
+    /// t√(g/H) = 1 (the first row at t = 0).
+    fn simulate(
+        &self,
+        scene: &Scene,
+        flow: &Flow,
+        label: &str,
+    ) -> Result<(Simulation<2>, Vec<HistoryRow>, Cost), Box<dyn Error>> {
+        let mut sim = scene.build()?.simulation;
+        let msep_points = vertical_line(DEPTH, 0.0, DEPTH, MSEP_POINTS);
+        let mut history = vec![self.history_row(&sim, flow, &msep_points)?];
+        // Samples at t√(g/H) = 1, 2, …, END, each taken at the first step at
+        // or after it (to rounding); the run ends with the last.
+        let sampled = |t: f64| t * flow.time_unit * (1.0 - 1e-12);
+        let mut next = 1.0;
+        let cost = run_to_end(&mut sim, sampled(END), label, |sim| {
+            if sim.time() >= sampled(next) {
+                history.push(self.history_row(sim, flow, &msep_points)?);
+                next += 1.0;
+            }
+            Ok(())
+        })?;
+        Ok((sim, history, cost))
+    }
+
     fn history_row(
         &self,
         sim: &Simulation<2>,
@@ -232,21 +258,8 @@ impl Case for OpenChannel {
         let tol = self.tolerances(level);
         let scene = self.scene(tol.across, END)?;
         let flow = Flow::of(&scene.parameters);
-        let mut sim = scene.build()?.simulation;
-        let msep_points = vertical_line(DEPTH, 0.0, DEPTH, MSEP_POINTS);
-        let mut history = vec![self.history_row(&sim, &flow, &msep_points)?];
-        // Samples at t√(g/H) = 1, 2, …, END, each taken at the first step at
-        // or after it (to rounding); the run ends with the last.
-        let sampled = |t: f64| t * flow.time_unit * (1.0 - 1e-12);
-        let mut next = 1.0;
         let label = format!("{} {}×", self.name, tol.across);
-        let cost = run_to_end(&mut sim, sampled(END), &label, |sim| {
-            if sim.time() >= sampled(next) {
-                history.push(self.history_row(sim, &flow, &msep_points)?);
-                next += 1.0;
-            }
-            Ok(())
-        })?;
+        let (sim, history, cost) = self.simulate(&scene, &flow, &label)?;
         std::fs::create_dir_all(out)?;
         write_csv(&out.join("history.csv"), &[], &history)?;
         let profiles = self.profiles(&sim, &flow, out)?;
@@ -260,6 +273,31 @@ impl Case for OpenChannel {
 
     fn smoke(&self) -> Result<(), Box<dyn Error>> {
         smoke_steps(self.scene(self.quick.across, END)?.build()?.simulation)
+    }
+}
+
+impl Sweep for OpenChannel {
+    fn resolution_unit(&self) -> &'static str {
+        "particles across the depth"
+    }
+
+    /// Half, three quarters and all of the paper's 32 across.
+    fn default_resolutions(&self) -> Vec<usize> {
+        vec![16, 24, 32]
+    }
+
+    fn error_metric(&self) -> &'static str {
+        "max MSEP at x = H (t√(g/H) ≤ 100)"
+    }
+
+    fn measure(&self, resolution: usize, numerics: Numerics) -> Result<(f64, Cost), Box<dyn Error>> {
+        let mut scene = self.scene(resolution, END)?;
+        numerics.apply(&mut scene.parameters);
+        let flow = Flow::of(&scene.parameters);
+        let label = format!("{} {resolution}×, {}", self.name, numerics.label());
+        let (_, history, cost) = self.simulate(&scene, &flow, &label)?;
+        let worst = history[1..].iter().map(|r| r.msep).fold(0.0, f64::max);
+        Ok((worst, cost))
     }
 }
 

@@ -8,6 +8,7 @@
 
 use crate::progress::Progress;
 use crate::registry::{Case, Check, Cost, Level, Outcome};
+use crate::sweep::{Numerics, Sweep};
 use sph_core::prelude::*;
 use sph_geometry::lattice::cartesian_lattice;
 use sph_io::write_atomic;
@@ -251,5 +252,32 @@ impl Case for TaylorGreenCase {
     fn smoke(&self) -> Result<(), Box<dyn std::error::Error>> {
         let case = TaylorGreen::new(100);
         super::smoke_steps(case.simulation(case.parameters()))
+    }
+}
+
+impl Sweep for TaylorGreenCase {
+    fn resolution_unit(&self) -> &'static str {
+        "particles per side"
+    }
+
+    /// Half, one and two times the quick level's 100 per side.
+    fn default_resolutions(&self) -> Vec<usize> {
+        vec![50, 100, 200]
+    }
+
+    fn error_metric(&self) -> &'static str {
+        "max |E/E_exact − 1| (t U/L ≤ 1)"
+    }
+
+    fn measure(
+        &self,
+        resolution: usize,
+        numerics: Numerics,
+    ) -> Result<(f64, Cost), Box<dyn std::error::Error>> {
+        let case = TaylorGreen::new(resolution);
+        let mut parameters = case.parameters();
+        numerics.apply(&mut parameters);
+        let trace = energy_trace(&case, parameters, 1.0, None)?;
+        Ok((trace.max_error(), trace.cost))
     }
 }
