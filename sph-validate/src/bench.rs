@@ -22,6 +22,11 @@ pub enum BenchScene {
     Cylinder20,
     /// The cylinder of §4.2 at D/Δx = 40, the paper's (about 205 000 particles).
     Cylinder40,
+    /// The cylinder of §4.2 at D/Δx = 17 (about 39 000 particles): the
+    /// particle count of PySPH's `flow_past_cylinder_2d` example at its
+    /// default resolution (38 858 at D/Δx = 12 in its larger channel), for
+    /// the side-by-side timing of the README.
+    Cylinder17,
     /// The open channel of §4.1 at Re = 10, 32 across (3 008 particles).
     OpenChannel,
     /// The Taylor–Green box, 400² particles, no boundary (Wendland C2,
@@ -35,6 +40,7 @@ impl BenchScene {
         let mut scene = match self {
             BenchScene::Cylinder20 => CYLINDER.scene(20, 1.0)?,
             BenchScene::Cylinder40 => CYLINDER.scene(40, 1.0)?,
+            BenchScene::Cylinder17 => CYLINDER.scene(17, 1.0)?,
             BenchScene::OpenChannel => OPEN_CHANNEL.scene(32, 1.0)?,
             BenchScene::TaylorGreen => {
                 let case = TaylorGreen::new(400);
@@ -52,6 +58,7 @@ impl BenchScene {
         match self {
             BenchScene::Cylinder20 => "cylinder D/Δx=20",
             BenchScene::Cylinder40 => "cylinder D/Δx=40",
+            BenchScene::Cylinder17 => "cylinder D/Δx=17",
             BenchScene::OpenChannel => "open channel Re 10",
             BenchScene::TaylorGreen => "Taylor–Green 400²",
         }

@@ -58,6 +58,19 @@
 //! about an hour on 2 cores, four times the quick level's budget for every
 //! case, so the case stays a candidate: the quick level needs the speed of
 //! the performance issue or a shorter protocol.
+//!
+//! The other reading of the paper's "Quintic" kernel, Wendland C2 at
+//! h = 1.5Δx (R = 3Δx, about 28 neighbours against the spline's 64), would
+//! be 2.4 times cheaper per particle-step (`bench --scenes cylinder20`,
+//! 1 thread: 1.76 µs against 4.28 µs), but it does not hold on this scene
+//! (`sph-validate run` with only the kernel changed): the channel's first
+//! transverse acoustic mode (St 1.2, c0/(2·8D) in units of U/D) grows in
+//! C_L from tU/D ≈ 10 at D/Δx = 10, 15 and 20 (spectral amplitude 0.04 over
+//! tU/D ∈ [10, 15] at D/Δx = 15 and 20, 0.1 by [15, 20] at 10 and 15), and
+//! a particle's density leaves the 10 % bound at tU/D = 21.3 (D/Δx = 10,
+//! step 2846) and 34.2 (D/Δx = 15, step 6840), the shedding (St 0.2)
+//! growing beside the mode. The spline's wider support damps the mode;
+//! the scene keeps it.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
