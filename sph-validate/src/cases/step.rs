@@ -44,9 +44,16 @@
 //! τ = 30 it reached 0.080 by t = 700 and stopped at t = 807 (a particle
 //! into the bed at x = 97.5); with τ = 10, 0.099 by t = 500, and at
 //! t = 651.7 two outflow particles stood at the same position (density not
-//! finite); with the buffers' difference form of the pressure term, a
-//! density 10 % off at step 328. The outflow beside its walls is what
-//! stops every variant. The quick tolerances below are the issue's
+//! finite; measured with a build whose non-reflecting level grouped its
+//! sum differently by rounding). Re-run with the present build
+//! (`sph-validate run` on the scene with τ = 10 at both ends, one thread,
+//! 1131 s): no such fault; the mean u of the inlet channel's fluid
+//! (x ∈ [−20, −5]) at t = 100, 200, … 800 is 0.029, 0.052, 0.071, 0.091,
+//! 0.101, 0.113, 0.122, 0.132 (U_avg = 0.14), and the run stops at
+//! t = 958.9 (step 6486), a particle 0.055 inside the top wall at
+//! x = 97.81, just past the outflow threshold. With the buffers'
+//! difference form of the pressure term, a density 10 % off at step 328.
+//! The outflow beside its walls is what stops every variant. The quick tolerances below are the issue's
 //! paper-level ones until a run measures the convergence they must be
 //! derived from.
 
