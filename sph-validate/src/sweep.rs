@@ -106,6 +106,9 @@ impl Numerics {
 /// One run of a sweep.
 #[derive(Debug, Clone, Serialize)]
 pub struct SweepRow {
+    /// The kernel and integrator of the run (the CSV has them by name).
+    #[serde(skip)]
+    pub numerics: Numerics,
     /// The kernel (its name).
     pub kernel: String,
     /// h/Δx.
@@ -194,6 +197,7 @@ pub fn run_sweep(
 
 fn row(n: Numerics, resolution: usize, cost: Cost, error: f64, failure: String) -> SweepRow {
     SweepRow {
+        numerics: n,
         kernel: format!("{:?}", n.kernel),
         smoothing_ratio: n.smoothing_ratio(),
         integrator: format!("{:?}", n.integrator),
@@ -225,10 +229,7 @@ fn describe(r: &SweepRow) -> String {
 
 /// The rows of one numerics, mapped by `f`.
 fn series<T>(rows: &[SweepRow], n: Numerics, f: impl Fn(&SweepRow) -> T) -> Vec<T> {
-    rows.iter()
-        .filter(|r| r.kernel == format!("{:?}", n.kernel) && r.integrator == format!("{:?}", n.integrator))
-        .map(f)
-        .collect()
+    rows.iter().filter(|r| r.numerics == n).map(f).collect()
 }
 
 /// log10 error against log10 wall time, one line per numerics.
