@@ -175,15 +175,9 @@ fn main() -> ExitCode {
             integrators,
             out,
         } => {
-            let numerics: Vec<Numerics> = kernels
-                .iter()
-                .flat_map(|&k| {
-                    integrators.iter().map(move |&i| Numerics {
-                        kernel: k.into(),
-                        integrator: i.into(),
-                    })
-                })
-                .collect();
+            let kernels: Vec<KernelChoice> = kernels.into_iter().map(Into::into).collect();
+            let integrators: Vec<IntegratorChoice> = integrators.into_iter().map(Into::into).collect();
+            let numerics = Numerics::pairs(&kernels, &integrators);
             run_sweep_of(&case, &resolutions, &numerics, &out)
         }
         Command::Cfl { side, iterations } => {

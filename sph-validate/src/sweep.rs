@@ -52,12 +52,18 @@ pub struct Numerics {
 impl Numerics {
     /// Every kernel with every integrator.
     pub fn every() -> Vec<Numerics> {
-        let kernels = [
-            KernelChoice::WendlandC2,
-            KernelChoice::QuinticSpline,
-            KernelChoice::CubicSpline,
-        ];
-        let integrators = [IntegratorChoice::Leapfrog, IntegratorChoice::RungeKutta4];
+        Numerics::pairs(
+            &[
+                KernelChoice::WendlandC2,
+                KernelChoice::QuinticSpline,
+                KernelChoice::CubicSpline,
+            ],
+            &[IntegratorChoice::Leapfrog, IntegratorChoice::RungeKutta4],
+        )
+    }
+
+    /// Each of `kernels` with each of `integrators`, kernel by kernel.
+    pub fn pairs(kernels: &[KernelChoice], integrators: &[IntegratorChoice]) -> Vec<Numerics> {
         kernels
             .iter()
             .flat_map(|&kernel| {

@@ -296,9 +296,13 @@ impl Sweep for OpenChannel {
         let flow = Flow::of(&scene.parameters);
         let label = format!("{} {resolution}×, {}", self.name, numerics.label());
         let (_, history, cost) = self.simulate(&scene, &flow, &label)?;
-        let worst = history[1..].iter().map(|r| r.msep).fold(0.0, f64::max);
-        Ok((worst, cost))
+        Ok((max_msep(&history[1..]), cost))
     }
+}
+
+/// The largest MSEP of `samples`: the case's gated error and its sweep's.
+fn max_msep(samples: &[HistoryRow]) -> f64 {
+    samples.iter().map(|r| r.msep).fold(0.0, f64::max)
 }
 
 /// A profile at one station: (y, u_SPH, u_exact).
@@ -337,7 +341,7 @@ impl OpenChannel {
         flow: &Flow,
     ) -> Vec<Check> {
         let sampled = &history[1..];
-        let worst = sampled.iter().map(|r| r.msep).fold(0.0, f64::max);
+        let worst = max_msep(sampled);
         let mean = sampled.iter().map(|r| r.msep).sum::<f64>() / sampled.len() as f64;
         let (n0, m0) = (history[0].fluid as f64, history[0].fluid_mass);
         let count = history
