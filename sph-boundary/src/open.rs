@@ -16,7 +16,9 @@
 //!   backflow leaving upstream);
 //! - a fluid particle that entered the buffer (0 < s ≤ R) becomes a buffer
 //!   particle (the paper's outflow; at an inflow, the backflow of a reversed
-//!   flow, the limitation stated in the paper's conclusion).
+//!   flow, the limitation stated in the paper's conclusion);
+//! - a buffer particle within Δx/4 of another one nearer the threshold is
+//!   deleted (the spawns' clearance, kept across the buffer).
 //!
 //! Decision: inflow and outflow are the same mechanism. The paper spawns new
 //! particles only at the inflow and deletes only at the outflow; with flow
@@ -290,8 +292,13 @@ impl BufferRole {
 pub struct BufferTotals {
     /// Particles created at the buffer's far end.
     pub created: u64,
-    /// Particles deleted past the buffer's far end.
+    /// Particles deleted past the buffer's far end, or for crowding
+    /// another buffer particle.
     pub deleted: u64,
+    /// Of the deleted, those that stood within Δx/4 of another buffer
+    /// particle ([`OpenBoundary`]'s `crowded`).
+    #[serde(default)]
+    pub crowded: u64,
     /// Spawns skipped because the buffer already had a particle there
     /// ([`OpenBoundary`]'s `respawn`).
     pub skipped: u64,
@@ -846,6 +853,47 @@ impl<const D: usize> OpenBoundary<D> {
         doomed
     }
 
+    /// The buffer's particles that stand within `clearance` of another one
+    /// nearer the threshold: taken in order of s (slot order between
+    /// equals), each is kept unless it is that close to one already kept.
+    ///
+    /// Decision: a buffer keeps the spawns' clearance of Δx/4 between its
+    /// particles, and the one farther from the fluid goes. A guided buffer's
+    /// particles move along n only, on rows fixed across it, and neither
+    /// shifting nor the pressure keeps them apart along a row: the density
+    /// evolves by continuity and the quintic spline's gradient vanishes at
+    /// r = 0, so particles that come close stay so. At the outflow of the
+    /// backward-facing step at Re 100 (Δx = S/10, τ = 10 at both ends),
+    /// whose flow stood nearly still and reversed for hundreds of seconds
+    /// while it spun up, three particles of one row gathered at the far end
+    /// by t = 160 (0.01 m apart by t = 320, below every image's reach), the
+    /// buffer held 130 particles against the 100 of its lattice, and two of
+    /// them reached one position at t = 677 (density not finite). With the
+    /// rule the same run reaches its end, t = 2000 (5715 steps, 89 particles
+    /// removed at the outflow, 14 at the inflow). The removed particle's mass
+    /// is counted as deleted, so the balance closes.
+    fn crowded(&self, particles: &Particles<D>, clearance: f64) -> Vec<usize> {
+        let mut members: Vec<(f64, usize)> = (0..particles.len())
+            .filter(|&i| self.owns(particles, i))
+            .map(|i| (self.threshold.signed_distance(&particles.position[i]), i))
+            .collect();
+        members.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let mut kept: Vec<usize> = Vec::with_capacity(members.len());
+        let mut doomed = Vec::new();
+        for (_, i) in members {
+            let x = particles.position[i];
+            if kept
+                .iter()
+                .any(|&k| (particles.position[k] - x).norm() < clearance)
+            {
+                doomed.push(i);
+            } else {
+                kept.push(i);
+            }
+        }
+        doomed
+    }
+
     /// The new buffer particle R beyond the one at slot i that crossed into
     /// the fluid; `None` where the buffer already has a particle within
     /// `clearance` of that place (or one was just spawned there).
@@ -1028,7 +1076,13 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                 self.totals.mass_from_fluid += particles.mass[i];
             }
         }
-        let doomed = self.replaced(particles, &far, ctx.parameters.particle_spacing);
+        let mut doomed = self.replaced(particles, &far, ctx.parameters.particle_spacing);
+        let crowded: Vec<usize> = (self.crowded(particles, clearance).into_iter())
+            .filter(|i| !doomed.contains(i))
+            .collect();
+        self.totals.crowded += crowded.len() as u64;
+        doomed.extend(crowded);
+        doomed.sort_unstable();
         for p in spawned {
             particles.push(p);
             self.totals.created += 1;

@@ -275,6 +275,31 @@ fn a_respawn_onto_another_buffer_particle_is_skipped_and_counted() {
 }
 
 #[test]
+fn of_two_buffer_particles_within_a_quarter_spacing_the_one_farther_from_the_fluid_goes() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let near = particles.push(particle(1.1, 0.3, ParticleKind::Outflow, 2));
+    let crowding = particles.push(particle(1.1 + 0.2 * DX, 0.3 + 0.1 * DX, ParticleKind::Outflow, 2));
+    let apart = particles.push(particle(1.1 + 0.3 * DX, 0.3, ParticleKind::Outflow, 2));
+    let mut outlet = outflow();
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    let ids: Vec<u64> = real(&particles).iter().map(|&i| particles.id[i]).collect();
+    assert!(ids.contains(&near), "the particle nearer the threshold stays");
+    assert!(
+        !ids.contains(&crowding),
+        "the one within Δx/4 of it farther out goes"
+    );
+    assert!(
+        ids.contains(&apart),
+        "one 0.3 Δx from the kept particle stays, though within Δx/4 of the removed one"
+    );
+    let totals = outlet.totals();
+    assert_eq!((totals.deleted, totals.crowded), (1, 1));
+    assert_eq!(totals.mass_deleted, 10.0);
+}
+
+#[test]
 fn a_respawn_outside_the_buffer_is_an_error() {
     let (prm, periodic) = (parameters(), Periodicity::none());
     let ctx = context(&prm, &periodic, 0.0);

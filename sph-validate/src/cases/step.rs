@@ -53,9 +53,39 @@
 //! t = 958.9 (step 6486), a particle 0.055 inside the top wall at
 //! x = 97.81, just past the outflow threshold. With the buffers'
 //! difference form of the pressure term, a density 10 % off at step 328.
-//! The outflow beside its walls is what stops every variant. The quick tolerances below are the issue's
-//! paper-level ones until a run measures the convergence they must be
-//! derived from.
+//! The outflow beside its walls is what stops every variant.
+//!
+//! The measurements above predate the buffers' Δx/4 clearance
+//! (`sph_boundary::OpenBoundary`, its crowding rule; without it two outflow
+//! particles of one guided row reached one position at t = 677 with τ = 10
+//! at the quick resolution). With it (one thread, quick resolution): the
+//! scene (τ = 60, `all --candidates step-re100`) stops at t = 2437.4 (step
+//! 6964), a fluid particle 0.127 inside the top wall at x = 96.96; with
+//! τ = 10 the run reaches t = 2000 (189 s) but its flow dies: the mean u of
+//! the inlet channel's fluid peaks at 0.128 near t = 1000 and falls to 0.026
+//! by t = 2000 (with τ = 60, 0.103 at t = 1600, 0.094 at 2000). What goes
+//! wrong, in both: the guided inflow loses particles and does not regain
+//! them (τ = 10: 50 → 42, from 18 skipped spawns, 14 removed for crowding
+//! and 7 deleted at its far end against 31 fluid particles that entered
+//! it), so the fluid it feeds is 16–22 % short of particles at ρ ≈ ρ0
+//! (Σ m/ρ over the inlet channel 0.78–0.84 of its area by t = 2000); the
+//! outflow buffer holds 112–117 particles against its lattice's 100, the
+//! fluid before it 2–3 % more than its area, and that fluid's particles
+//! beside the walls close in on them (0.08–0.14 from the wall over
+//! x ∈ [85, 97] by t = 1800, against 0.25–0.4 upstream) until one enters.
+//! The pressure across the outflow buffer falls from the fluid's level to
+//! 0.04–0.08 at its far end, where the images copied from the threshold
+//! move faster than the particles they face, and the walls beside it take
+//! that low pressure. Tried and dropped: shifting a guided buffer's
+//! particles along n (its rows stayed regular, but fluid entered the bed at
+//! the outflow at t = 240 with τ = 10 and at t = 314 with τ = 60); the
+//! guided buffers' pressure set to the level plus the fluid's own gradient
+//! along n, p_b + G s, with no evolved part (the fluid before the outflow
+//! sat 0.01–0.015 above the buffer, and a particle entered the top wall at
+//! t = 1276 with τ = 60).
+//!
+//! The quick tolerances below are the paper-level ones until a run
+//! measures the convergence they must be derived from.
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
