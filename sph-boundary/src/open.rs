@@ -299,6 +299,10 @@ pub struct BufferTotals {
     /// particle ([`OpenBoundary`]'s `crowded`).
     #[serde(default)]
     pub crowded: u64,
+    /// Of the created, those that filled a gap behind a spawn
+    /// ([`OpenBoundary`]'s `gap_behind`).
+    #[serde(default)]
+    pub filled: u64,
     /// Spawns skipped because the buffer already had a particle there
     /// ([`OpenBoundary`]'s `respawn`).
     pub skipped: u64,
@@ -894,6 +898,45 @@ impl<const D: usize> OpenBoundary<D> {
         doomed
     }
 
+    /// A second new particle Δx nearer the threshold than `fresh` (a spawn),
+    /// with its state, where the buffer has no particle within 3Δx/4 of that
+    /// place: the gap the spawn's track would otherwise carry into the fluid.
+    ///
+    /// Decision: a spawn that opens a gap fills it. A spawn replaces the
+    /// particle that crossed, so a buffer holds its count, and a particle it
+    /// loses (a skipped spawn, one removed for crowding, one leaving through
+    /// the far end) is never made up: each transit of the short track then
+    /// passes a gap of 2Δx into the fluid, which the fluid does not close at
+    /// ρ ≈ ρ0. At the guided inflow of the backward-facing step at Re 100
+    /// (Δx = S/10, τ = 10) the buffer fell from 50 particles to 42 by
+    /// t = 2000, the fluid it fed held 16–22 % fewer particles than its area
+    /// (Σ m/ρ over the inlet channel 0.78 of it), and the flow died: the
+    /// mean u of the inlet channel's fluid fell from 0.128 at t = 1000 to
+    /// 0.026. With the gaps filled it holds 46–52, Σ m/ρ stays at 0.91–0.98
+    /// of the area, and the mean u reaches 0.162 at t = 1200 and 0.155 at
+    /// t = 2000 (U_avg = 0.14). The clearance is 3Δx/4, not Δx/2: a gap in a
+    /// track of the lattice has its nearest particles Δx away, while the
+    /// tracks of particles that entered from the fluid lie between the
+    /// lattice's; filled within Δx/2, those beside the top wall of the same
+    /// inflow sent a particle into the wall at t = 434 (t = 422 with
+    /// τ = 60).
+    fn gap_behind(
+        &self,
+        particles: &Particles<D>,
+        fresh: &Particle<D>,
+        spawned: &[Particle<D>],
+        spacing: f64,
+    ) -> Option<Particle<D>> {
+        let position = fresh.position - self.threshold.normal * spacing;
+        let occupied = self
+            .slots
+            .iter()
+            .map(|&k| particles.position[k])
+            .chain(spawned.iter().map(|p| p.position))
+            .any(|x| (x - position).norm() < 0.75 * spacing);
+        (self.contains(&position) && !occupied).then_some(Particle { position, ..*fresh })
+    }
+
     /// The new buffer particle R beyond the one at slot i that crossed into
     /// the fluid; `None` where the buffer already has a particle within
     /// `clearance` of that place (or one was just spawned there).
@@ -1057,7 +1100,14 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             if self.owns(particles, i) {
                 if s <= 0.0 {
                     match self.respawn(particles, i, &spawned, clearance)? {
-                        Some(fresh) => spawned.push(fresh),
+                        Some(fresh) => {
+                            spawned.push(fresh);
+                            let spacing = ctx.parameters.particle_spacing;
+                            if let Some(fill) = self.gap_behind(particles, &fresh, &spawned, spacing) {
+                                spawned.push(fill);
+                                self.totals.filled += 1;
+                            }
+                        }
                         None => self.totals.skipped += 1,
                     }
                     particles.kind[i] = ParticleKind::Fluid;

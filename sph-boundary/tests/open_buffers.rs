@@ -74,16 +74,23 @@ fn a_particle_crossing_the_inflow_threshold_spawns_exactly_one_copy_r_upstream()
     let ctx = context(&prm, &periodic, 0.0);
     let mut particles = Particles::new();
     let crossing = particles.push(particle(0.01, 0.3, ParticleKind::Inflow, 1));
-    particles.push(particle(-0.2, 0.3, ParticleKind::Inflow, 1));
+    // The rest of its track, one every Δx.
+    for k in 1..4 {
+        particles.push(particle(0.01 - k as f64 * DX, 0.3, ParticleKind::Inflow, 1));
+    }
     particles.push(particle(0.5, 0.3, ParticleKind::Fluid, 0));
     let mut inlet = inflow();
     inlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(real(&particles).len(), 4, "exactly one particle is created");
+    assert_eq!(real(&particles).len(), 6, "exactly one particle is created");
     let slot = |id: u64| particles.id.iter().position(|&k| k == id).unwrap();
     let c = slot(crossing);
     assert_eq!(particles.kind[c], ParticleKind::Fluid);
     assert_eq!(particles.group[c], 0);
-    let new = particles.get(real(&particles)[3]);
+    let newest = real(&particles)
+        .into_iter()
+        .max_by_key(|&i| particles.id[i])
+        .unwrap();
+    let new = particles.get(newest);
     assert_eq!(new.kind, ParticleKind::Inflow);
     assert_eq!(new.group, 1);
     assert!((new.position - Vector::<2>::new(0.01 - R, 0.3)).norm() < 1e-15);
@@ -93,11 +100,44 @@ fn a_particle_crossing_the_inflow_threshold_spawns_exactly_one_copy_r_upstream()
         (old.velocity, old.density, old.pressure, old.mass)
     );
     let totals = inlet.totals();
-    assert_eq!((totals.created, totals.to_fluid, totals.deleted), (1, 1, 0));
+    assert_eq!(
+        (totals.created, totals.filled, totals.to_fluid, totals.deleted),
+        (1, 0, 1, 0)
+    );
     // A second call changes nothing: the new fluid particle is not counted again.
     inlet.after_shifting(&mut particles, &ctx).unwrap();
-    assert_eq!(real(&particles).len(), 4);
+    assert_eq!(real(&particles).len(), 6);
     assert_eq!(inlet.totals(), totals);
+}
+
+#[test]
+fn a_spawn_that_opens_a_gap_in_its_track_fills_it() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    particles.push(particle(0.01, 0.3, ParticleKind::Inflow, 1));
+    // Its track has lost the particle Δx short of the far end.
+    particles.push(particle(0.01 - DX, 0.3, ParticleKind::Inflow, 1));
+    particles.push(particle(0.01 - 2.0 * DX, 0.3, ParticleKind::Inflow, 1));
+    let mut inlet = inflow();
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    let buffer: Vec<f64> = real(&particles)
+        .into_iter()
+        .filter(|&i| particles.kind[i] == ParticleKind::Inflow)
+        .map(|i| particles.position[i].x)
+        .collect();
+    let expected = [0.01 - DX, 0.01 - 2.0 * DX, 0.01 - R, 0.01 - R + DX];
+    assert_eq!(
+        buffer.len(),
+        expected.len(),
+        "the spawn and the particle filling its gap"
+    );
+    for (x, e) in buffer.iter().zip(expected) {
+        assert!((x - e).abs() < 1e-15, "{x} against {e}");
+    }
+    let totals = inlet.totals();
+    assert_eq!((totals.created, totals.filled, totals.to_fluid), (2, 1, 1));
+    assert_eq!(totals.mass_created, 20.0);
 }
 
 #[test]
@@ -114,6 +154,11 @@ fn oblique_buffers_spawn_along_their_normal_and_keep_to_their_own_particles() {
     let mut particles = Particles::new();
     let start = Vector::<2>::new(0.5, 0.5) - n * 0.01;
     let crossing = particles.push(particle(start.x, start.y, ParticleKind::Inflow, 1));
+    let mut track = Vec::new();
+    for k in 1..4 {
+        let x = start + n * (k as f64 * DX);
+        track.push(particles.push(particle(x.x, x.y, ParticleKind::Inflow, 1)));
+    }
     let other = particles.push(particle(0.0, 2.0 - 0.01, ParticleKind::Inflow, 3));
     first.after_shifting(&mut particles, &ctx).unwrap();
     let slot = |p: &Particles<2>, id: u64| p.id.iter().position(|&k| k == id).unwrap();
@@ -125,7 +170,7 @@ fn oblique_buffers_spawn_along_their_normal_and_keep_to_their_own_particles() {
     );
     let spawned: Vec<usize> = real(&particles)
         .into_iter()
-        .filter(|&i| particles.id[i] != crossing && particles.id[i] != other)
+        .filter(|&i| ![crossing, other].contains(&particles.id[i]) && !track.contains(&particles.id[i]))
         .collect();
     assert_eq!(spawned.len(), 1);
     let new = particles.get(spawned[0]);
@@ -136,7 +181,10 @@ fn oblique_buffers_spawn_along_their_normal_and_keep_to_their_own_particles() {
     assert_eq!(new.group, 1);
     second.after_shifting(&mut particles, &ctx).unwrap();
     assert_eq!(particles.kind[slot(&particles, other)], ParticleKind::Fluid);
-    assert_eq!((first.totals().created, second.totals().created), (1, 1));
+    // The upward buffer's particle had no track behind it: its spawn and the
+    // particle filling the gap behind that.
+    assert_eq!((first.totals().created, second.totals().created), (1, 2));
+    assert_eq!((first.totals().filled, second.totals().filled), (0, 1));
 }
 
 #[test]

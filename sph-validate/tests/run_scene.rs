@@ -78,7 +78,7 @@ fn a_scene_runs_to_its_end_and_leaves_its_outputs() {
     for buffer in ["inflow", "outflow"] {
         let series = std::fs::read_to_string(folder.join(format!("boundary_{buffer}.csv"))).unwrap();
         assert_eq!(series.lines().count() as u64, 1 + summary.steps, "one row a step");
-        assert!(series.starts_with("time,buffer_particles,mass_flux,created,deleted"));
+        assert!(series.starts_with("time,buffer_particles,mass_flux,created,filled,deleted,skipped,crowded"));
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }

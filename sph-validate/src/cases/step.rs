@@ -12,16 +12,19 @@
 //! in units of the reference maximum; the fluid mass from the start to the
 //! end, with the fluid count over time (Figs. 14 and 18).
 //!
-//! A candidate (`registry::candidate_cases`), not yet in the gate: the channel does not yet
-//! keep its flow. Measured at the quick resolution Δx = S/10 (guided
+//! A candidate (`registry::candidate_cases`), not yet in the gate: at
+//! Re = 100 the fluid beside the walls enters them at the outflow, and at
+//! Re = 389 the quick level misses the grid by 12–27 % (the end of this
+//! comment). The history, measured at the quick resolution Δx = S/10 (guided
 //! buffers, `sph_boundary::OpenBoundary::guided`): at Re = 389 the mean
 //! velocity downstream of the step falls from 0.355 to 0.045 by t = 160 and
 //! reverses by t = 200 while the inflow level stays above the outflow's; at
 //! Re = 100 it stays at 0.01–0.04 against U_avg = 0.14 up to t = 980, with
 //! a pressure rising from the inflow to the outflow that balances the body
-//! force. What the candidates print (`all --candidates step`, with the
+//! force. What the candidates printed (`all --candidates step`, with the
 //! non-reflecting level at the threshold and relaxed over the simulated
-//! time): Re = 389 runs to t = 600 (8164 steps) with the flow died away
+//! time, before the buffers' clearance and gap filling below): Re = 389 runs
+//! to t = 600 (8164 steps) with the flow died away
 //! (nowhere reversed one Δx above the bottom wall, so x_r is undefined;
 //! profiles 68–80 % off; mass error 1.82 %). The inflow whose velocity
 //! evolves is what fails: with the parabola prescribed throughout, the
@@ -83,6 +86,19 @@
 //! along n, p_b + G s, with no evolved part (the fluid before the outflow
 //! sat 0.01–0.015 above the buffer, and a particle entered the top wall at
 //! t = 1276 with τ = 60).
+//!
+//! With the gaps of a buffer's tracks filled as well
+//! (`sph_boundary::OpenBoundary`, a spawn that opens a gap fills it), the
+//! inflows hold their particles: Re = 100 with τ = 10 reaches t = 2000 with
+//! the inlet channel's mean u at 0.162 (t = 1200) and 0.155 (t = 2000)
+//! against U_avg = 0.14, and the scene (τ = 60, `all --candidates
+//! step-re100`) stops at t = 2622.55 (step 7493), a particle 0.123 inside
+//! the bed at x = 97.90, just past the outflow threshold. Re = 389 (`all
+//! --candidates step-re389`, one thread, 184 s) now keeps its flow to
+//! t = 600 (8164 steps): x_r/S = 5.81 against the grid's 7.94 (−27 %),
+//! profiles 12, 12, 15 and 21 % off at x/S = 2.55, 3.57, 4.80, 7.14, the
+//! jet meandering downstream, and the fluid mass 6.85 % below its start
+//! (4790 particles, 4405 at t = 420, 4462 at t = 600).
 //!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
