@@ -91,9 +91,16 @@
 //! (`sph_boundary::OpenBoundary`, a spawn that opens a gap fills it), the
 //! inflows hold their particles: Re = 100 with τ = 10 reaches t = 2000 with
 //! the inlet channel's mean u at 0.162 (t = 1200) and 0.155 (t = 2000)
-//! against U_avg = 0.14, and the scene (τ = 60, `all --candidates
-//! step-re100`) stops at t = 2622.55 (step 7493), a particle 0.123 inside
-//! the bed at x = 97.90, just past the outflow threshold. Re = 389 (`all
+//! against U_avg = 0.14, and with τ = 60 (`all --candidates step-re100`)
+//! the case stops at t = 2622.55 (step 7493), a particle 0.123 inside the
+//! bed at x = 97.90, just past the outflow threshold. The scene now takes
+//! τ = 10, and the case runs to its end (one thread, 255 s, 8572 steps to
+//! t = 3000): x_r/S = 2.53 against the grid's 2.85 (−11.3 %), profiles
+//! 11.6, 12.7, 13.2 and 12.7 % off at x/S = 2.55, 3.57, 4.80, 7.14, the
+//! shapes right but each carrying 18–21 % more flux than the grid's (∫u dy
+//! over the profile; the body force drives more than U_avg = 0.14 through
+//! the channel at this resolution), mass error 0.89 % (the paper's
+//! 0.46 %). Re = 389 (`all
 //! --candidates step-re389`, one thread, 184 s) now keeps its flow to
 //! t = 600 (8164 steps): x_r/S = 5.81 against the grid's 7.94 (−27 %),
 //! profiles 12, 12, 15 and 21 % off at x/S = 2.55, 3.57, 4.80, 7.14, the
