@@ -107,6 +107,25 @@
 //! jet meandering downstream, and the fluid mass 6.85 % below its start
 //! (4790 particles, 4405 at t = 420, 4462 at t = 600).
 //!
+//! At Δx = S/15 (the quick level's spacing changed in a scratch build; one
+//! thread beside another run, 1099 s, 12 858 steps): x_r/S = 2.61 (−8.5 %),
+//! profiles 3.9, 4.7, 5.8 and 5.9 % off, their flux 7–8 % above the grid's;
+//! from S/10 the profiles converge at about second order (12.7 → 5.1 % on
+//! average), x_r/S at about 0.7. The mass error grows, to 3.95 %: the fluid
+//! gains particles from 10 110 to 10 509, nearly all by t = 1500. That gain
+//! is the lattice filling a gap it starts with: fluid particles stand at
+//! least Δx/2 from a wall and on one lattice from the bed, but the walls'
+//! heights above the bed are not all whole numbers of spacings (S/Δx and
+//! H/Δx are 10 and 20.6 at S/10, 15 and 30.9 at S/15, 23.6 and 48.6 at the
+//! paper's h1/25), so the fluid starts 1.06–1.42Δx from the top wall
+//! instead of Δx/2 (at h1/25 also 0.94Δx from the step's top), 1–6 % of
+//! the channels' cross-sections short of particles. The
+//! mass error of the issue (start to steady state) cannot be measured
+//! honestly until the fluid starts full: the walls that the lattice does
+//! not fit need the conforming layers the cylinder has
+//! (`sph_geometry::generate::conforming_fluid_particles`), whose doc
+//! assumed that these walls fit.
+//!
 //! The quick tolerances below are the issue's paper-level ones until a run
 //! measures the convergence they must be derived from.
 
