@@ -107,6 +107,9 @@
 //! jet meandering downstream, and the fluid mass 6.85 % below its start
 //! (4790 particles, 4405 at t = 420, 4462 at t = 600).
 //!
+//! At the paper's resolution, h1/25 (`all --candidates --level paper
+//! step-re100`, one thread, 34 min), the case stops at t = 1252.9 (step
+//! 8433), a particle 0.056 inside the bed at x = 97.45 beside the outflow.
 //! At Δx = S/15 (the quick level's spacing changed in a scratch build; one
 //! thread beside another run, 1099 s, 12 858 steps): x_r/S = 2.61 (−8.5 %),
 //! profiles 3.9, 4.7, 5.8 and 5.9 % off, their flux 7–8 % above the grid's;
