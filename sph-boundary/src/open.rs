@@ -8,7 +8,9 @@
 //! - a buffer particle that crossed the threshold (s ≤ 0) becomes fluid, and
 //!   a new buffer particle appears at r + R n with its state (paper §3:
 //!   "we copy all the information of the particle to the new inflow
-//!   particle"); prescribed quantities then take their prescribed values;
+//!   particle"), and a second one Δx nearer the threshold where the first
+//!   leaves a gap behind it; prescribed quantities then take their
+//!   prescribed values;
 //! - a buffer particle at the far end (s near R) is deleted when the image
 //!   of another buffer particle (below) takes its place, once it is Δx/2
 //!   past the far end, or as soon as it is past the far end and turns back
@@ -1127,7 +1129,9 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             }
         }
         let mut doomed = self.replaced(particles, &far, ctx.parameters.particle_spacing);
-        let crowded: Vec<usize> = (self.crowded(particles, clearance).into_iter())
+        let crowded: Vec<usize> = self
+            .crowded(particles, clearance)
+            .into_iter()
             .filter(|i| !doomed.contains(i))
             .collect();
         self.totals.crowded += crowded.len() as u64;

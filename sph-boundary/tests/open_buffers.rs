@@ -1,7 +1,9 @@
 //! The transitions of an open boundary (paper §3), one step at a time: a
 //! buffer particle that crosses the threshold produces exactly one new
-//! buffer particle R beyond it with its state; one past the far end is
-//! deleted exactly once, when an image takes its place; a fluid particle that enters a buffer joins it;
+//! buffer particle R beyond it with its state (and one Δx nearer, where its
+//! track has a gap there); of two closer than Δx/4 the one nearer the
+//! threshold stays; one past the far end is deleted exactly once, when an
+//! image takes its place; a fluid particle that enters a buffer joins it;
 //! prescribed quantities hold against the rates; every buffer particle has
 //! one image R beyond it; a free-surface level sets the buffer's mean
 //! pressure. Hooks are called directly.
