@@ -100,7 +100,7 @@
 //! shapes right but each carrying 18–21 % more flux than the grid's (∫u dy
 //! over the profile; the body force drives more than U_avg = 0.14 through
 //! the channel at this resolution), mass error 0.89 % (the paper's
-//! 0.46 %). Re = 389 (`all
+//! 0.46 %; a gain and a loss that cancel, below). Re = 389 (`all
 //! --candidates step-re389`, one thread, 184 s) now keeps its flow to
 //! t = 600 (8164 steps): x_r/S = 5.81 against the grid's 7.94 (−27 %),
 //! profiles 12, 12, 15 and 21 % off at x/S = 2.55, 3.57, 4.80, 7.14, the
@@ -127,7 +127,18 @@
 //! honestly until the fluid starts full: the walls that the lattice does
 //! not fit need the conforming layers the cylinder has
 //! (`sph_geometry::generate::conforming_fluid_particles`), whose doc
-//! assumed that these walls fit.
+//! assumed that these walls fit. A diagnostic run with the top wall moved
+//! to fit the lattice at S/10 (H = 9.8, so not the case's geometry; `run`,
+//! τ = 10, one thread beside another job, 407 s to t = 3000) confirms it
+//! and shows what else there is: no early gain (4480 fluid particles at
+//! t = 0, 4494 at t = 600), the inlet channel's mean u at 0.13–0.144
+//! instead of 0.148–0.168 (the gap beside the top wall had let the flow
+//! slip), but a steady loss after t ≈ 900, to 4320 at t = 3000 (−3.6 %):
+//! the inflow buffer holds 46–47 particles against its lattice's 50 (a
+//! track stretched evenly, four particles 1.25Δx apart, has no gap that
+//! `gap_behind` fills), and the inlet channel's Σ m/ρ falls to 0.93 of its
+//! area. The 0.89 % of the committed scene is that loss cancelling the
+//! early gain, not a mass balance that holds.
 //!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
