@@ -8,9 +8,9 @@
 //! - a buffer particle that crossed the threshold (s ≤ 0) becomes fluid, and
 //!   a new buffer particle appears at r + R n with its state (paper §3:
 //!   "we copy all the information of the particle to the new inflow
-//!   particle"), and a second one Δx nearer the threshold where the first
-//!   leaves a gap behind it; prescribed quantities then take their
-//!   prescribed values;
+//!   particle"), and a second one in the widest gap of the first one's
+//!   track where that track holds fewer than R/Δx; prescribed quantities
+//!   then take their prescribed values;
 //! - a buffer particle at the far end (s near R) is deleted when the image
 //!   of another buffer particle (below) takes its place, once it is Δx/2
 //!   past the far end, or as soon as it is past the far end and turns back
@@ -301,8 +301,8 @@ pub struct BufferTotals {
     /// particle ([`OpenBoundary`]'s `crowded`).
     #[serde(default)]
     pub crowded: u64,
-    /// Of the created, those that filled a gap behind a spawn
-    /// ([`OpenBoundary`]'s `gap_behind`).
+    /// Of the created, those that filled a gap in a spawn's track
+    /// ([`OpenBoundary`]'s `missing_on_track`).
     #[serde(default)]
     pub filled: u64,
     /// Spawns skipped because the buffer already had a particle there
@@ -900,43 +900,74 @@ impl<const D: usize> OpenBoundary<D> {
         doomed
     }
 
-    /// A second new particle Δx nearer the threshold than `fresh` (a spawn),
-    /// with its state, where the buffer has no particle within 3Δx/4 of that
-    /// place: the gap the spawn's track would otherwise carry into the fluid.
+    /// The particle that the track of `fresh` (a spawn) still lacks: where
+    /// the buffer's particles within Δx/2 of the line along n through it,
+    /// `fresh` included, number fewer than R/Δx, a second new particle with
+    /// its state in the middle of the widest gap between them along n (the
+    /// track continued across the far end, as its images continue it).
     ///
-    /// Decision: a spawn that opens a gap fills it. A spawn replaces the
+    /// Decision: a spawn's track keeps R/Δx particles. A spawn replaces the
     /// particle that crossed, so a buffer holds its count, and a particle it
     /// loses (a skipped spawn, one removed for crowding, one leaving through
-    /// the far end) is never made up: each transit of the short track then
-    /// passes a gap of 2Δx into the fluid, which the fluid does not close at
+    /// the far end) is never made up: the short track then feeds the fluid
+    /// fewer particles than its volume, which the fluid does not make up at
     /// ρ ≈ ρ0. At the guided inflow of the backward-facing step at Re 100
     /// (Δx = S/10, τ = 10) the buffer fell from 50 particles to 42 by
     /// t = 2000, the fluid it fed held 16–22 % fewer particles than its area
     /// (Σ m/ρ over the inlet channel 0.78 of it), and the flow died: the
     /// mean u of the inlet channel's fluid fell from 0.128 at t = 1000 to
-    /// 0.026. With the gaps filled it holds 46–52, Σ m/ρ stays at 0.91–0.98
-    /// of the area, and the mean u reaches 0.162 at t = 1200 and 0.155 at
-    /// t = 2000 (U_avg = 0.14). The clearance is 3Δx/4, not Δx/2: a gap in a
-    /// track of the lattice has its nearest particles Δx away, while the
-    /// tracks of particles that entered from the fluid lie between the
-    /// lattice's; filled within Δx/2, those beside the top wall of the same
-    /// inflow sent a particle into the wall at t = 434 (t = 422 with
-    /// τ = 60).
-    fn gap_behind(
+    /// 0.026. A first form filled only a gap of Δx right behind the spawn
+    /// (where no particle stood within 3Δx/4; within Δx/2, fills beside the
+    /// top wall sent a particle into it at t = 434): the inflow held 46–52
+    /// and the flow lived (mean u 0.155 at t = 2000), but a track stretched
+    /// evenly, four particles 1.25Δx apart, has no such gap, and with the
+    /// top wall moved to fit the lattice (H = 9.8, a diagnostic) the inflow
+    /// held 46–47 of its 50 and the fluid lost 3.6 % of its particles by
+    /// t = 3000. Counting the track, the same run keeps 50 throughout and
+    /// its fluid within 0.3 % (4480 particles at t = 0, 4493 at t = 3000).
+    fn missing_on_track(
         &self,
         particles: &Particles<D>,
         fresh: &Particle<D>,
         spawned: &[Particle<D>],
         spacing: f64,
     ) -> Option<Particle<D>> {
-        let position = fresh.position - self.threshold.normal * spacing;
-        let occupied = self
+        let n = self.threshold.normal;
+        let s_fresh = self.threshold.signed_distance(&fresh.position);
+        let mut track: Vec<f64> = self
             .slots
             .iter()
             .map(|&k| particles.position[k])
             .chain(spawned.iter().map(|p| p.position))
-            .any(|x| (x - position).norm() < 0.75 * spacing);
-        (self.contains(&position) && !occupied).then_some(Particle { position, ..*fresh })
+            .filter(|x| {
+                let d = x - fresh.position;
+                (d - n * d.dot(&n)).norm() < 0.5 * spacing
+            })
+            .map(|x| self.threshold.signed_distance(&x))
+            .filter(|&s| s > 0.0 && s <= self.width)
+            .collect();
+        if track.len() as f64 >= (self.width / spacing).round() {
+            return None;
+        }
+        track.sort_by(f64::total_cmp);
+        let seam = (track[track.len() - 1], track[0] + self.width);
+        let (a, b) = track
+            .windows(2)
+            .map(|w| (w[0], w[1]))
+            .chain(std::iter::once(seam))
+            .fold(
+                (0.0, 0.0),
+                |best, g| if g.1 - g.0 > best.1 - best.0 { g } else { best },
+            );
+        let middle = 0.5 * (a + b);
+        let s = if middle > self.width {
+            middle - self.width
+        } else {
+            middle
+        };
+        let position = fresh.position + n * (s - s_fresh);
+        self.contains(&position)
+            .then_some(Particle { position, ..*fresh })
     }
 
     /// The new buffer particle R beyond the one at slot i that crossed into
@@ -1105,7 +1136,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                         Some(fresh) => {
                             spawned.push(fresh);
                             let spacing = ctx.parameters.particle_spacing;
-                            if let Some(fill) = self.gap_behind(particles, &fresh, &spawned, spacing) {
+                            if let Some(fill) = self.missing_on_track(particles, &fresh, &spawned, spacing) {
                                 spawned.push(fill);
                                 self.totals.filled += 1;
                             }

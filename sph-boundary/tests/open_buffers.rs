@@ -1,12 +1,12 @@
 //! The transitions of an open boundary (paper §3), one step at a time: a
 //! buffer particle that crosses the threshold produces exactly one new
-//! buffer particle R beyond it with its state (and one Δx nearer, where its
-//! track has a gap there); of two closer than Δx/4 the one nearer the
-//! threshold stays; one past the far end is deleted exactly once, when an
-//! image takes its place; a fluid particle that enters a buffer joins it;
-//! prescribed quantities hold against the rates; every buffer particle has
-//! one image R beyond it; a free-surface level sets the buffer's mean
-//! pressure. Hooks are called directly.
+//! buffer particle R beyond it with its state (and one in the widest gap of
+//! its track, where that track is short); of two closer than Δx/4 the one
+//! nearer the threshold stays; one past the far end is deleted exactly once,
+//! when an image takes its place; a fluid particle that enters a buffer
+//! joins it; prescribed quantities hold against the rates; every buffer
+//! particle has one image R beyond it; a free-surface level sets the
+//! buffer's mean pressure. Hooks are called directly.
 
 use sph_boundary::{BufferRole, NonReflectingSurface, OpenBoundary, Prescription, Threshold};
 use sph_core::prelude::*;
@@ -140,6 +140,26 @@ fn a_spawn_that_opens_a_gap_in_its_track_fills_it() {
     let totals = inlet.totals();
     assert_eq!((totals.created, totals.filled, totals.to_fluid), (2, 1, 1));
     assert_eq!(totals.mass_created, 20.0);
+}
+
+#[test]
+fn a_spawn_on_an_evenly_stretched_track_brings_it_back_to_its_count() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    // Three particles R/3 apart where R/Δx = 4 should stand; the first crosses.
+    let gap = R / 3.0;
+    for k in 0..3 {
+        particles.push(particle(0.01 - k as f64 * gap, 0.3, ParticleKind::Inflow, 1));
+    }
+    let mut inlet = inflow();
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    let track = real(&particles)
+        .into_iter()
+        .filter(|&i| particles.kind[i] == ParticleKind::Inflow)
+        .count();
+    assert_eq!(track, 4, "the spawn and the particle its track lacked");
+    assert_eq!((inlet.totals().created, inlet.totals().filled), (2, 1));
 }
 
 #[test]

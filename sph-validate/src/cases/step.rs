@@ -140,6 +140,15 @@
 //! area. The 0.89 % of the committed scene is that loss cancelling the
 //! early gain, not a mass balance that holds.
 //!
+//! With a spawn's track kept at R/Δx particles (`sph_boundary::OpenBoundary`,
+//! the gap filling in its present form), the same fitted-wall diagnostic
+//! keeps the inflow at its 50 particles and the fluid within 0.3 % (4480 →
+//! 4493 by t = 3000, 434 s), while the case's own geometry, where the fluid
+//! starts short beside the top wall, now gains 4.44 % and runs 22–25 % off
+//! in its profiles (x_r/S = 2.91, +1.9 %; 444 s beside other runs), a gain
+//! of the size of the gap beside the top wall (not yet traced further).
+//! Fitting the fluid to the walls comes first.
+//!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
 
