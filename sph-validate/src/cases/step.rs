@@ -147,7 +147,9 @@
 //! starts short beside the top wall, now gains 4.44 % and runs 22–25 % off
 //! in its profiles (x_r/S = 2.91, +1.9 %; 444 s beside other runs), a gain
 //! of the size of the gap beside the top wall (not yet traced further).
-//! Fitting the fluid to the walls comes first.
+//! Re = 389 under it stops at t = 511.7 (step 6962), a particle 0.145
+//! inside the bed at x = 104.13, just before the outflow. Fitting the fluid
+//! to the walls comes first, then the outflow beside them.
 //!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
