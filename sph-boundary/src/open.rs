@@ -794,6 +794,19 @@ impl<const D: usize> OpenBoundary<D> {
         Ok(())
     }
 
+    /// Where the buffer's particles stand during the transitions: those it
+    /// held when they began, and the ones spawned since.
+    fn standing<'a>(
+        &'a self,
+        particles: &'a Particles<D>,
+        spawned: &'a [Particle<D>],
+    ) -> impl Iterator<Item = Point<D>> + 'a {
+        self.slots
+            .iter()
+            .map(|&k| particles.position[k])
+            .chain(spawned.iter().map(|p| p.position))
+    }
+
     /// The particles among `far` (those within Δx/2 of the far end or past
     /// it, in slot order) that leave the buffer now: each one moving out
     /// through the far end that the image of a buffer particle has reached
@@ -935,10 +948,7 @@ impl<const D: usize> OpenBoundary<D> {
         let n = self.threshold.normal;
         let s_fresh = self.threshold.signed_distance(&fresh.position);
         let mut track: Vec<f64> = self
-            .slots
-            .iter()
-            .map(|&k| particles.position[k])
-            .chain(spawned.iter().map(|p| p.position))
+            .standing(particles, spawned)
             .filter(|x| {
                 let d = x - fresh.position;
                 (d - n * d.dot(&n)).norm() < 0.5 * spacing
@@ -1009,10 +1019,7 @@ impl<const D: usize> OpenBoundary<D> {
             });
         }
         let crowded = self
-            .slots
-            .iter()
-            .map(|&k| particles.position[k])
-            .chain(spawned.iter().map(|p| p.position))
+            .standing(particles, spawned)
             .any(|x| (x - position).norm() < clearance);
         Ok((!crowded).then(|| Particle {
             position,
@@ -1123,7 +1130,8 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
     /// particle of the buffer (see `respawn`).
     fn after_shifting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>) -> HookResult {
         let before = self.totals;
-        let clearance = 0.25 * ctx.parameters.particle_spacing;
+        let spacing = ctx.parameters.particle_spacing;
+        let clearance = 0.25 * spacing;
         self.collect_slots(particles);
         let mut spawned = Vec::new();
         let mut far = Vec::new();
@@ -1135,7 +1143,6 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                     match self.respawn(particles, i, &spawned, clearance)? {
                         Some(fresh) => {
                             spawned.push(fresh);
-                            let spacing = ctx.parameters.particle_spacing;
                             if let Some(fill) = self.missing_on_track(particles, &fresh, &spawned, spacing) {
                                 spawned.push(fill);
                                 self.totals.filled += 1;
@@ -1148,7 +1155,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                     self.frozen.remove(&particles.id[i]);
                     self.totals.to_fluid += 1;
                     self.totals.mass_to_fluid += particles.mass[i];
-                } else if s > self.width - 0.5 * ctx.parameters.particle_spacing {
+                } else if s > self.width - 0.5 * spacing {
                     far.push(i);
                 }
             } else if particles.kind[i] == ParticleKind::Fluid && self.contains(&x) {
@@ -1159,7 +1166,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                 self.totals.mass_from_fluid += particles.mass[i];
             }
         }
-        let mut doomed = self.replaced(particles, &far, ctx.parameters.particle_spacing);
+        let mut doomed = self.replaced(particles, &far, spacing);
         let crowded: Vec<usize> = self
             .crowded(particles, clearance)
             .into_iter()
