@@ -133,11 +133,10 @@ pub struct FluidParticle<const D: usize> {
 /// puts Σ V_j W_ij 15 % off one next to the cylinder at h = 1.5Δx. Layers
 /// that follow the surface on both sides close that gap; the seam with the
 /// lattice lies `conforming_depth` away, beyond the support of the particles
-/// next to the wall. Surfaces that the lattice fits exactly (the channel
-/// walls and the step, whose corners sit on lattice points) keep the
-/// lattice: offset curves of a concave fluid corner turn sharply, and
-/// evenly spaced points on them fall off the lattice (3 % off one at the
-/// step's foot).
+/// next to the wall. Plane channel walls keep the lattice, fitted across
+/// the channel where they do not lie on it ([`fitted_fluid_particles`]):
+/// offset curves of a concave fluid corner turn sharply, and evenly spaced
+/// points on them fall off the lattice (3 % off one at the step's foot).
 pub fn conforming_fluid_particles(
     region: &dyn Implicit<2>,
     solids: &dyn Implicit<2>,
@@ -168,6 +167,100 @@ pub fn conforming_fluid_particles(
                 volume: dx * dx,
             }),
     );
+    out
+}
+
+/// The fluid particles of `region` outside `solids`, on `lattice` across
+/// `axis` and fitted to the fluid along it: every lattice line along `axis`
+/// is cut into its fluid intervals (inside `region`, outside `solids`), and
+/// an interval of length ℓ carries n = round(ℓ/Δx) particles spaced ℓ/n,
+/// the first and last ℓ/2n from its ends, each standing for Δx^(D−1)·ℓ/n.
+///
+/// Decision: a lattice leaves a wall that it does not fit between Δx/2 and
+/// 3Δx/2 from the fluid (the backward-facing step's top wall at
+/// H/Δx = 20.6, its step at h1/Δx = 25 over S/Δx = 23.56), so the channel
+/// starts short of fluid beside it (1–6 % of its cross-section) and the
+/// open boundaries spend the first flow-through times filling the gap: a
+/// gain of mass that belongs to no flow, and a layer the flow slips
+/// through. Fitted lines start half their spacing from both ends and stretch
+/// the spacing by at most 1/2n (2.4 % for n = 21), which the shifting
+/// smooths; their volumes add up to the intervals' lengths. A line's ends
+/// meet the walls across `axis` at ℓ/2n; a wall slanted to the axis is met
+/// along the axis, not its normal, so fit across channel walls, and leave
+/// curved bodies to [`conforming_fluid_particles`].
+pub fn fitted_fluid_particles<const D: usize>(
+    region: &dyn Implicit<D>,
+    solids: Option<&dyn Implicit<D>>,
+    lattice: &Lattice<D>,
+    axis: usize,
+) -> Vec<FluidParticle<D>> {
+    assert!(axis < D, "axis {axis} of a {D}-dimensional lattice");
+    let dx = lattice.spacing;
+    let bounds = region.bounds();
+    // One lattice point per line: the cross-section's points, at the
+    // lattice's first position along `axis`.
+    let mut section = bounds;
+    section.lower[axis] = lattice.origin[axis];
+    section.upper[axis] = lattice.origin[axis] + dx;
+    let is_fluid = |x: &Point<D>| region.distance(x) < 0.0 && solids.is_none_or(|s| s.distance(x) > 0.0);
+    let mut out = Vec::new();
+    for start in lattice.points_in(&section) {
+        let along = |t: f64| {
+            let mut x = start;
+            x[axis] = t;
+            x
+        };
+        for (a, b) in intervals(
+            |t| is_fluid(&along(t)),
+            bounds.lower[axis],
+            bounds.upper[axis],
+            dx / 16.0,
+        ) {
+            let n = ((b - a) / dx).round() as usize;
+            let step = (b - a) / n.max(1) as f64;
+            out.extend((0..n).map(|k| FluidParticle {
+                position: along(a + (k as f64 + 0.5) * step),
+                volume: dx.powi(D as i32 - 1) * step,
+            }));
+        }
+    }
+    out
+}
+
+/// The intervals of [lower, upper] where `inside` holds, their ends found
+/// by bisection between samples `step` apart (an interval shorter than
+/// `step` may be missed: it holds no particle).
+fn intervals(inside: impl Fn(f64) -> bool, lower: f64, upper: f64, step: f64) -> Vec<(f64, f64)> {
+    let edge = |mut a: f64, mut b: f64| {
+        // inside(a) != inside(b); narrow to the crossing.
+        let at_a = inside(a);
+        for _ in 0..60 {
+            let m = 0.5 * (a + b);
+            if inside(m) == at_a {
+                a = m;
+            } else {
+                b = m;
+            }
+        }
+        0.5 * (a + b)
+    };
+    let samples = ((upper - lower) / step).ceil() as usize + 2;
+    let t = |k: usize| lower - step + k as f64 * step;
+    let mut out = Vec::new();
+    let mut open = None;
+    let mut before = inside(t(0));
+    for k in 1..=samples {
+        let now = inside(t(k));
+        match (before, now, open) {
+            (false, true, _) => open = Some(edge(t(k - 1), t(k))),
+            (true, false, Some(a)) => {
+                out.push((a, edge(t(k - 1), t(k))));
+                open = None;
+            }
+            _ => {}
+        }
+        before = now;
+    }
     out
 }
 
@@ -226,6 +319,86 @@ pub fn wall_lattice_band<const D: usize>(
 mod tests {
     use super::*;
     use crate::shapes::{AxisBox, Ball};
+    use approx::assert_relative_eq;
+
+    /// The step of §4.3 at the quick spacing: S/Δx = 10, h1/Δx = 10.6,
+    /// H/Δx = 20.6, the top wall off the lattice (the ends and the step's
+    /// face on it).
+    fn step_walls() -> (AxisBox<2>, crate::Union<2>, Lattice<2>) {
+        let (s, h) = (4.9, 10.1);
+        let region = AxisBox::new(Point::<2>::new(-9.8, 0.0), Point::<2>::new(9.8, h));
+        let solids = crate::Union(vec![
+            Box::new(AxisBox::new(
+                Point::<2>::new(-20.0, -5.0),
+                Point::<2>::new(0.0, s),
+            )) as crate::Solid<2>,
+            Box::new(AxisBox::new(
+                Point::<2>::new(-20.0, -5.0),
+                Point::<2>::new(20.0, 0.0),
+            )),
+            Box::new(AxisBox::new(
+                Point::<2>::new(-20.0, h),
+                Point::<2>::new(20.0, 15.0),
+            )),
+        ]);
+        let lattice = Lattice {
+            origin: Point::<2>::zeros(),
+            spacing: 0.49,
+        };
+        (region, solids, lattice)
+    }
+
+    #[test]
+    fn fitted_columns_fill_both_channels_of_the_step_from_wall_to_wall() {
+        let (region, solids, lattice) = step_walls();
+        let fluid = fitted_fluid_particles(&region, Some(&solids), &lattice, 1);
+        let area = 19.6 * 10.1 - 9.8 * 4.9;
+        let volume: f64 = fluid.iter().map(|p| p.volume).sum();
+        assert_relative_eq!(volume, area, max_relative = 1e-9);
+        for (x_side, bottom, rows) in [(-0.245, 4.9, 11), (0.245, 0.0, 21)] {
+            let mut column: Vec<f64> = fluid
+                .iter()
+                .filter(|p| (p.position.x - x_side).abs() < 1e-9)
+                .map(|p| p.position.y)
+                .collect();
+            column.sort_by(f64::total_cmp);
+            assert_eq!(column.len(), rows, "column at x = {x_side}");
+            let spacing = (10.1 - bottom) / rows as f64;
+            assert_relative_eq!(column[0] - bottom, 0.5 * spacing, epsilon = 1e-9);
+            assert_relative_eq!(10.1 - column[rows - 1], 0.5 * spacing, epsilon = 1e-9);
+        }
+        // The plain lattice leaves the top wall 1.11Δx from the fluid: 3 % of
+        // the channel short.
+        let lattice_volume = fluid_particles(&region, Some(&solids), &lattice).len() as f64 * 0.49 * 0.49;
+        assert!(
+            lattice_volume < 0.975 * area,
+            "lattice {lattice_volume} of {area}"
+        );
+    }
+
+    #[test]
+    fn fitted_columns_between_walls_on_the_lattice_are_the_lattice() {
+        let region = AxisBox::new(Point::<2>::new(-1.0, 0.0), Point::<2>::new(1.0, 1.0));
+        let solids = AxisBox::new(Point::<2>::new(-2.0, -1.0), Point::<2>::new(2.0, 0.0));
+        let lattice = Lattice {
+            origin: Point::<2>::zeros(),
+            spacing: 0.05,
+        };
+        let fitted = fitted_fluid_particles(&region, Some(&solids), &lattice, 1);
+        let plain = fluid_particles(&region, Some(&solids), &lattice);
+        assert_eq!(fitted.len(), plain.len());
+        for x in &plain {
+            let nearest = fitted
+                .iter()
+                .map(|p| (p.position - x).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                nearest < 1e-9,
+                "lattice point {x:?} off the fitted fill by {nearest}"
+            );
+        }
+        assert!(fitted.iter().all(|p| (p.volume - 0.0025).abs() < 1e-12));
+    }
 
     #[test]
     fn three_dimensional_lattice_band_and_fluid_fill_have_the_right_volumes() {

@@ -15,8 +15,8 @@ pub mod shapes;
 
 pub use csg::{Difference, Intersection, Solid, Union};
 pub use generate::{
-    conforming_fluid_particles, fluid_particles, layer_count, wall_lattice_band, wall_layers, FluidParticle,
-    Lattice, WallParticle,
+    conforming_fluid_particles, fitted_fluid_particles, fluid_particles, layer_count, wall_lattice_band,
+    wall_layers, FluidParticle, Lattice, WallParticle,
 };
 pub use implicit::{Aabb, Implicit, Point};
 pub use shapes::{AxisBox, Ball, HalfSpace, Polygon, RotatedBox};

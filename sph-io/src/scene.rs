@@ -17,8 +17,8 @@ use sph_boundary::{
 };
 use sph_core::prelude::*;
 use sph_geometry::{
-    fluid_particles, wall_layers, Aabb, AxisBox, Ball, Difference, HalfSpace, Implicit, Intersection,
-    Lattice, Point, Polygon, Solid, Union,
+    fitted_fluid_particles, fluid_particles, wall_layers, Aabb, AxisBox, Ball, Difference, FluidParticle,
+    HalfSpace, Implicit, Intersection, Lattice, Point, Polygon, Solid, Union,
 };
 use std::fmt;
 use std::path::Path;
@@ -219,7 +219,8 @@ impl VectorField {
     }
 }
 
-/// One region of fluid on the lattice of spacing Δx through the origin.
+/// One region of fluid on the lattice of spacing Δx through the origin, or
+/// fitted along an axis to its walls ([`Fill`]).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FluidRegion {
@@ -231,6 +232,44 @@ pub struct FluidRegion {
     /// Initial pressure (default 0); the density follows from the equation of state.
     #[serde(default)]
     pub pressure: ScalarField,
+    /// How the particles are laid (default the lattice).
+    #[serde(default)]
+    pub fill: Fill,
+}
+
+/// How a fluid region's particles are laid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum Fill {
+    /// On the lattice, at least Δx/2 from every wall
+    /// (`sph_geometry::fluid_particles`).
+    #[default]
+    Lattice,
+    /// On the lattice across the axis, and along it n = round(ℓ/Δx)
+    /// particles spaced evenly over each line's fluid length ℓ, from wall
+    /// to wall (`sph_geometry::fitted_fluid_particles`): for channel walls
+    /// across the axis that the lattice does not fit.
+    FittedAlong(Axis),
+}
+
+/// A coordinate axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Axis {
+    /// Axis 0.
+    X,
+    /// Axis 1.
+    Y,
+}
+
+impl Axis {
+    /// The axis' index.
+    pub fn index(self) -> usize {
+        match self {
+            Axis::X => 0,
+            Axis::Y => 1,
+        }
+    }
 }
 
 /// A wall: its solid, condition and velocity.
@@ -510,6 +549,7 @@ impl Scene {
                 ));
             }
         }
+        self.validate_fills()?;
         let support = self.parameters.support_radius();
         for (k, b) in self.open_boundaries.iter().enumerate() {
             let at = |f: &str| format!("open_boundaries[{k}].{f}");
@@ -583,6 +623,32 @@ impl Scene {
         Ok(())
     }
 
+    /// Refuses a region fitted along an axis that an open boundary's normal
+    /// has a part of: its buffer's tracks keep Δx along the normal (a spawn
+    /// lands the buffer's width behind), and the fitted spacing would not.
+    fn validate_fills(&self) -> Result<(), SceneError> {
+        for (k, region) in self.fluid.iter().enumerate() {
+            let Fill::FittedAlong(axis) = region.fill else {
+                continue;
+            };
+            let a = axis.index();
+            for (j, b) in self.open_boundaries.iter().enumerate() {
+                if b.normal[a].abs() > 1e-9 * b.normal[0].hypot(b.normal[1]) {
+                    return Err(refuse(
+                        format!("fluid[{k}].fill"),
+                        region.fill,
+                        format!(
+                            "open_boundaries[{j}] ({}) has its normal {:?} partly along the fitted axis; \
+                             fit across the flow (a buffer's tracks keep Δx along its normal)",
+                            b.name, b.normal
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Validates the scene and builds its simulation: fluid on the lattice
     /// through the origin, walls to the kernel support inside the domain,
     /// the buffers claiming the fluid inside them. Refuses a scene whose
@@ -633,7 +699,7 @@ impl Scene {
     }
 
     /// The fluid of every region, on the lattice of spacing Δx through the
-    /// origin, inside the domain, outside every wall and short of every
+    /// origin (fitted along an axis where its [`Fill`] says), inside the domain, outside every wall and short of every
     /// buffer's far end, with its initial state (density from the pressure by
     /// the equation of state).
     fn fill_fluid(
@@ -666,9 +732,18 @@ impl Scene {
                     t.spans(x) && t.signed_distance(x) > b.width()
                 })
             };
-            let mut positions = fluid_particles(&shape, cut, &lattice);
-            positions.retain(|x| !beyond(x));
-            if positions.is_empty() {
+            let mut filled = match region.fill {
+                Fill::Lattice => fluid_particles(&shape, cut, &lattice)
+                    .into_iter()
+                    .map(|position| FluidParticle {
+                        position,
+                        volume: dx * dx,
+                    })
+                    .collect(),
+                Fill::FittedAlong(axis) => fitted_fluid_particles(&shape, cut, &lattice, axis.index()),
+            };
+            filled.retain(|p| !beyond(&p.position));
+            if filled.is_empty() {
                 return Err(refuse(
                     format!("fluid[{k}].shape"),
                     &region.shape,
@@ -676,7 +751,7 @@ impl Scene {
                 ));
             }
             let pressure = region.pressure.function(prm);
-            for x in positions {
+            for FluidParticle { position: x, volume } in filled {
                 let p = pressure(&x, 0.0);
                 let rho = eos.density(p);
                 particles.push(Particle {
@@ -684,7 +759,7 @@ impl Scene {
                     velocity: region.velocity.at(&x, 0.0),
                     density: rho,
                     pressure: p,
-                    mass: rho * dx * dx,
+                    mass: rho * volume,
                     kind: ParticleKind::Fluid,
                     group: 0,
                 });

@@ -2,6 +2,7 @@
 //! describe, and every bad input of the issue gets an error that names the
 //! field, the value and what is allowed, before anything runs.
 
+use approx::assert_relative_eq;
 use serde_json::{json, Value};
 use sph_core::prelude::*;
 use sph_io::{Scene, SceneError};
@@ -197,9 +198,11 @@ fn the_cylinder_scene_builds_the_paper_case_and_runs() {
 /// downstream channel, and a few steps.
 #[test]
 fn the_step_scenes_build_the_paper_cases_and_run() {
-    for (file, paper, across_inlet) in [
-        ("backward_facing_step_re389.json", 44_550.0, 31),
-        ("backward_facing_step_re100.json", 26_160.0, 24),
+    // Rows across the inlet channel (h1/Δx) and the downstream one
+    // (round(H/Δx), fitted).
+    for (file, paper, across_inlet, across_outlet) in [
+        ("backward_facing_step_re389.json", 44_550.0, 32, 62),
+        ("backward_facing_step_re100.json", 26_160.0, 25, 49),
     ] {
         let mut sim = build(&repository_scene(file)).expect("the scene builds");
         let p = sim.particles();
@@ -208,20 +211,60 @@ fn the_step_scenes_build_the_paper_cases_and_run() {
             (fluid / paper - 1.0).abs() < 0.05,
             "{file}: {fluid} fluid particles"
         );
+        let (inflow, outflow) = (p.count(ParticleKind::Inflow), p.count(ParticleKind::Outflow));
+        assert_eq!(inflow % across_inlet, 0, "{file}: whole layers");
+        assert_eq!(outflow % across_outlet, 0, "{file}: whole layers");
         assert_eq!(
-            p.count(ParticleKind::Inflow) % across_inlet,
-            0,
-            "{file}: whole layers"
-        );
-        assert_eq!(
-            p.count(ParticleKind::Outflow) / p.count(ParticleKind::Inflow),
-            2,
-            "{file}"
+            inflow / across_inlet,
+            outflow / across_outlet,
+            "{file}: as many layers"
         );
         for _ in 0..3 {
             sim.step().expect("the step runs");
         }
     }
+}
+
+/// S, h1 and H are no whole multiples of the quick spacing S/10 (h1/Δx =
+/// 10.6, H/Δx = 20.6): the fluid's rows are fitted across each channel, so
+/// its volume Σ m/ρ is the channels' area, where the lattice through the
+/// bed leaves 3 % of the downstream channel and 6 % of the inlet channel
+/// empty beside the top wall.
+#[test]
+fn the_step_scenes_fill_both_channels_from_wall_to_wall() {
+    let (s, h1, dx) = (4.9, 5.2, 0.49);
+    for file in [
+        "backward_facing_step_re389.json",
+        "backward_facing_step_re100.json",
+    ] {
+        let scene = Scene::from_json(&repository_scene(file).to_string(), file).unwrap();
+        let sim = scene.with_particle_spacing(dx).build().unwrap().simulation;
+        let p = sim.particles();
+        let volume_over = |from: f64, to: f64| -> f64 {
+            (0..p.len())
+                .filter(|&i| p.kind[i] != ParticleKind::Wall && (from..to).contains(&p.position[i].x))
+                .map(|i| p.mass[i] / p.density[i])
+                .sum()
+        };
+        let (upstream, downstream) = (20.0 * dx, 100.0 * dx);
+        assert_relative_eq!(volume_over(-upstream, 0.0), upstream * h1, max_relative = 1e-9);
+        assert_relative_eq!(
+            volume_over(0.0, downstream),
+            downstream * (s + h1),
+            max_relative = 1e-9
+        );
+    }
+}
+
+/// A buffer's spawns land its width behind along the normal, on the
+/// lattice's spacing; a fill fitted along the normal would not keep it.
+#[test]
+fn a_fill_fitted_along_an_open_boundarys_normal_is_refused() {
+    let mut scene = repository_scene("backward_facing_step_re100.json");
+    scene["fluid"][0]["fill"] = json!({ "fitted_along": "x" });
+    let e = refused(&scene);
+    assert_eq!(e.field, "fluid[0].fill", "{e}");
+    assert!(e.allowed.contains("open_boundaries[0] (inflow)"), "{e}");
 }
 
 #[test]

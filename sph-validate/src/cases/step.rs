@@ -148,8 +148,36 @@
 //! in its profiles (x_r/S = 2.91, +1.9 %; 444 s beside other runs), a gain
 //! of the size of the gap beside the top wall (not yet traced further).
 //! Re = 389 under it stops at t = 511.7 (step 6962), a particle 0.145
-//! inside the bed at x = 104.13, just before the outflow. Fitting the fluid
-//! to the walls comes first, then the outflow beside them.
+//! inside the bed at x = 104.13, just before the outflow.
+//!
+//! The scenes now fit their fluid across both channels (`fill`
+//! `fitted_along` y, `sph_geometry::fitted_fluid_particles`: each column's
+//! rows spread evenly from wall to wall, Σ m/ρ the channels' area). Re = 100
+//! at S/10 (`all --candidates step-re100`, one thread beside another run,
+//! 342 s, 8572 steps, 7537 particles): mass error 0.13 % (the paper's
+//! 0.46 %; the fluid gains no early mass), x_r/S = 2.64 (−7.5 %), profiles
+//! 14.3, 15.4, 16.4 and 16.4 % off, each carrying 24–25 % more flux than
+//! the grid's. So the excess flux was not the gap beside the top wall: the
+//! flow's driving pressure drop is g·L = 0.0367, 0.8 % of ρ0c0², and a bias
+//! of a quarter of it between the buffers' levels and the fluid beside them
+//! drives the excess (with the lattice fill it was 18–21 % at S/10 and
+//! 7–8 % at S/15; not yet traced). Re = 389 (`all --candidates step-re389`) stops at
+//! t = 214.25 (step 2915), a particle 0.130 inside the bed at x = 103.97,
+//! carried back along it from the outflow: the outflow buffer's tracks
+//! drift apart from t ≈ 30 (u = 0.10–0.62 across the buffer in waves of
+//! about eight rows while the fluid at x = 100 still holds its parabola),
+//! because fluid particles join a guided buffer at whatever height they
+//! cross and the buffer never spreads them across (bins of one row hold
+//! 0 to 8 particles against 5), and by t = 200 the tracks beside the bed
+//! flow back at −0.5 to −1 (694 particles back through the threshold by
+//! t = 214, against 3927 out), the middle ones out at 2.5, the fluid's
+//! pressure at 1.9 against the levels' 1.0 and 1.27. Tried and dropped:
+//! making a guided buffer's evolved pressure uniform across it (each
+//! particle the mean of the buffer's pressures at its own s); a track then
+//! no longer resists its own emptying, and the inflow of Re = 389 ran
+//! into a jet of 2.2 with backflow beside its walls by t = 50 (a particle
+//! into the top wall at t = 148), Re = 100 into the top wall beside the
+//! outflow at t = 1077. The outflow's buffer comes next.
 //!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
