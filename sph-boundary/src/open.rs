@@ -80,12 +80,19 @@ pub enum Prescription<const D: usize, T> {
     /// the start, its initial value): the buffers of Federico et al. (2012),
     /// the baseline of the paper's Fig. 5.
     Frozen,
+    /// The velocity only: a developed flow, ∂u/∂n = 0. Each particle moves
+    /// along n with the fluid's normal velocity beside the threshold at its
+    /// own place across it (see `OpenBoundary::impose_developed`).
+    Developed,
 }
 
 impl<const D: usize, T> Prescription<D, T> {
     /// Whether the quantity is held fixed against the SPH rates.
     fn is_held(&self) -> bool {
-        matches!(self, Prescription::Prescribed(_) | Prescription::Frozen)
+        matches!(
+            self,
+            Prescription::Prescribed(_) | Prescription::Frozen | Prescription::Developed
+        )
     }
 
     /// Whether the quantity follows the SPH rates (from the start, or after it).
@@ -381,6 +388,9 @@ pub struct OpenBoundary<const D: usize> {
     arrivals: Vec<Option<Point<D>>>,
     /// Whether its particles move along the normal only (`guided`).
     guided: bool,
+    /// The fluid beside the threshold (position, u·n), reused by
+    /// `impose_developed`.
+    beside: Vec<(Point<D>, f64)>,
     /// Whether the `AtStart` values have been applied.
     started: bool,
     totals: BufferTotals,
@@ -411,6 +421,7 @@ impl<const D: usize> OpenBoundary<D> {
             leaving: Vec::new(),
             arrivals: Vec::new(),
             guided: false,
+            beside: Vec::new(),
             started: false,
             totals: BufferTotals::default(),
             log: None,
@@ -426,6 +437,10 @@ impl<const D: usize> OpenBoundary<D> {
     /// How the buffer sets its particles' pressure (the density follows from
     /// the equation of state).
     pub fn pressure(mut self, prescription: Prescription<D, f64>) -> Self {
+        assert!(
+            !matches!(prescription, Prescription::Developed),
+            "a developed flow sets the velocity only"
+        );
         self.pressure = prescription;
         self
     }
@@ -672,6 +687,9 @@ impl<const D: usize> OpenBoundary<D> {
                 particles.density[i] = ctx.eos.density(p);
             }
         }
+        if matches!(self.velocity, Prescription::Developed) {
+            self.impose_developed(particles, ctx.parameters.particle_spacing);
+        }
         if let Some(condition) = self.non_reflecting {
             self.impose_non_reflecting(particles, ctx, condition);
         }
@@ -681,6 +699,50 @@ impl<const D: usize> OpenBoundary<D> {
                 let u = particles.velocity[i];
                 particles.velocity[i] = n * u.dot(&n);
             }
+        }
+    }
+
+    /// [`Prescription::Developed`]: each buffer particle i moves along n
+    /// with u_i = n Σ_j w_ij (u_j·n) / Σ_j w_ij over the fluid j within R of
+    /// the threshold on its side (−R < s_j ≤ 0), w_ij = max(0, 1 − d_ij/Δx)
+    /// with d_ij the distance across n; where no fluid stands within Δx
+    /// across, the mean of u·n over that fluid.
+    ///
+    /// Decision: a buffer whose velocity evolves keeps its particles'
+    /// places across it (guided), and at an outflow these are wherever the
+    /// fluid crossed: nothing spreads them evenly, and tracks that hold too
+    /// many or too few particles compress or empty on their own. At the
+    /// outflow of the backward-facing step at Re = 389 (Δx = S/10) the
+    /// tracks drifted apart from t ≈ 30 while the fluid upstream held its
+    /// parabola, and by t = 200 those beside the bed flowed back into the
+    /// fluid (step.rs). The developed flow that the images and the guidance
+    /// assume has the fluid's own profile in the buffer; taking it from the
+    /// fluid leaves the buffer no dynamics of its own.
+    fn impose_developed(&mut self, particles: &mut Particles<D>, spacing: f64) {
+        let n = self.threshold.normal;
+        let across = |d: Vector<D>| (d - n * d.dot(&n)).norm();
+        self.beside.clear();
+        self.beside.extend((0..particles.len()).filter_map(|j| {
+            let x = particles.position[j];
+            let s = self.threshold.signed_distance(&x);
+            (particles.kind[j] == ParticleKind::Fluid
+                && s > -self.width
+                && s <= 0.0
+                && self.threshold.spans(&x))
+            .then(|| (x, particles.velocity[j].dot(&n)))
+        }));
+        if self.beside.is_empty() {
+            return;
+        }
+        let mean = self.beside.iter().map(|b| b.1).sum::<f64>() / self.beside.len() as f64;
+        for &i in &self.slots {
+            let x = particles.position[i];
+            let (sum, weights) = self.beside.iter().fold((0.0, 0.0), |(sum, weights), (y, u)| {
+                let w = (1.0 - across(y - x) / spacing).max(0.0);
+                (sum + w * u, weights + w)
+            });
+            let u = if weights > 0.0 { sum / weights } else { mean };
+            particles.velocity[i] = n * u;
         }
     }
 

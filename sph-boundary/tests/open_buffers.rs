@@ -4,7 +4,8 @@
 //! its track, where that track is short); of two closer than Δx/4 the one
 //! nearer the threshold stays; one past the far end is deleted exactly once,
 //! when an image takes its place; a fluid particle that enters a buffer
-//! joins it; prescribed quantities hold against the rates; every buffer
+//! joins it; prescribed quantities hold against the rates; a developed
+//! outflow takes the fluid's profile beside it; every buffer
 //! particle has one image R beyond it; a free-surface level sets the
 //! buffer's mean pressure. Hooks are called directly.
 
@@ -415,6 +416,64 @@ fn prescribed_quantities_are_imposed_and_held_against_the_rates() {
     inlet.after_rates(&particles, &mut rates, &ctx).unwrap();
     assert_eq!(rates[0], Rates::default());
     assert_eq!(rates[1], busy);
+}
+
+/// A developed outflow's particles move along n with the fluid's u·n
+/// within R upstream at their own height: for a linear profile exactly,
+/// whatever the fluid's transverse velocity and the fluid farther away.
+#[test]
+fn a_developed_outflow_takes_the_fluids_profile_beside_its_threshold() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    for column in 0..4 {
+        for row in 0..10 {
+            let (x, y) = (0.65 + column as f64 * DX, 0.05 + row as f64 * DX);
+            particles.push(Particle {
+                velocity: Vector::<2>::new(0.2 + y, 0.3),
+                ..particle(x, y, ParticleKind::Fluid, 0)
+            });
+        }
+    }
+    particles.push(Particle {
+        velocity: Vector::<2>::new(100.0, 0.0),
+        ..particle(0.3, 0.5, ParticleKind::Fluid, 0)
+    });
+    let buffer: Vec<usize> = [(1.1, 0.5), (1.25, 0.23), (1.35, 0.05)]
+        .iter()
+        .map(|&(x, y)| {
+            particles.push(particle(x, y, ParticleKind::Outflow, 2));
+            particles.len() - 1
+        })
+        .collect();
+    let mut outlet = outflow().velocity(Prescription::Developed);
+    outlet.before_neighbours(&mut particles, &ctx).unwrap();
+    let kernel = ScaledKernel::<WendlandC2, 2>::new(prm.smoothing_length());
+    let neighbours = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
+    outlet.before_rates(&mut particles, &neighbours, &ctx).unwrap();
+    for &i in &buffer {
+        let expected = Vector::<2>::new(0.2 + particles.position[i].y, 0.0);
+        assert!(
+            (particles.velocity[i] - expected).norm() < 1e-12,
+            "at y = {}: {:?}",
+            particles.position[i].y,
+            particles.velocity[i]
+        );
+    }
+    let mut rates = vec![
+        Rates {
+            density_rate: 1.0,
+            acceleration: Vector::<2>::new(1.0, 1.0),
+        };
+        particles.len()
+    ];
+    outlet.after_rates(&particles, &mut rates, &ctx).unwrap();
+    assert_eq!(
+        rates[buffer[0]].acceleration,
+        Vector::<2>::zeros(),
+        "held against the rates"
+    );
+    assert_eq!(rates[buffer[0]].density_rate, 1.0, "the pressure evolves");
 }
 
 /// Velocity and acceleration of an evolved inflow buffer, and of a fluid

@@ -308,6 +308,10 @@ pub enum Mode<F> {
     /// sph_boundary's [`NonReflectingSurface`], `{"surface": η∞, "depth": h∞,
     /// "relaxation_time": τ}`.
     NonReflectingSurface(NonReflectingSurface),
+    /// The velocity only: a developed flow, each particle moving along the
+    /// normal with the fluid's normal velocity beside the threshold at its
+    /// place across it (sph_boundary's `Prescription::Developed`).
+    Developed,
 }
 
 /// An inflow or outflow buffer.
@@ -577,14 +581,23 @@ impl Scene {
                     at("velocity"),
                     "non_reflecting",
                     "non_reflecting and non_reflecting_surface set the pressure only; the velocity is \
-                     evolved, prescribed, at_start or frozen",
+                     evolved, prescribed, at_start, frozen or developed",
                 ));
             }
-            if b.guided && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen) {
+            if matches!(b.pressure, Mode::Developed) {
+                return Err(refuse(
+                    at("pressure"),
+                    "developed",
+                    "developed sets the velocity only; the pressure is evolved, prescribed, at_start, \
+                     frozen, non_reflecting or non_reflecting_surface",
+                ));
+            }
+            if b.guided && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen | Mode::Developed) {
                 return Err(refuse(
                     at("guided"),
                     true,
-                    "guides an evolved velocity (evolved or at_start); a prescribed or frozen one is held",
+                    "guides an evolved velocity (evolved or at_start); a prescribed, frozen or developed one \
+                     is held",
                 ));
             }
             if b.guided && self.parameters.free_surface.is_some() {
@@ -871,6 +884,7 @@ fn vector_mode(mode: &Mode<VectorField>) -> Prescription<2, Vector<2>> {
             let f = f.clone();
             Prescription::AtStart(std::boxed::Box::new(move |x, t| f.at(x, t)))
         }
+        Mode::Developed => Prescription::Developed,
         Mode::NonReflecting(_) | Mode::NonReflectingSurface(_) => {
             unreachable!("validate() refuses a non-reflecting velocity")
         }
@@ -884,5 +898,6 @@ fn scalar_mode(mode: &Mode<ScalarField>, prm: &Parameters<2>) -> Prescription<2,
         Mode::Prescribed(f) => Prescription::Prescribed(std::boxed::Box::new(f.function(prm))),
         Mode::AtStart(f) => Prescription::AtStart(std::boxed::Box::new(f.function(prm))),
         Mode::NonReflecting(_) | Mode::NonReflectingSurface(_) => Prescription::Evolved,
+        Mode::Developed => unreachable!("validate() refuses a developed pressure"),
     }
 }

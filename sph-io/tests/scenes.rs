@@ -268,6 +268,20 @@ fn a_fill_fitted_along_an_open_boundarys_normal_is_refused() {
 }
 
 #[test]
+fn a_developed_pressure_and_a_guided_developed_velocity_are_refused() {
+    let mut scene = repository_scene("backward_facing_step_re100.json");
+    scene["open_boundaries"][1]["pressure"] = json!("developed");
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1].pressure", "{e}");
+    assert!(e.allowed.contains("velocity only"), "{e}");
+    let mut scene = repository_scene("backward_facing_step_re100.json");
+    scene["open_boundaries"][1]["guided"] = json!(true);
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[1].guided", "{e}");
+    assert!(e.allowed.contains("developed one is held"), "{e}");
+}
+
+#[test]
 fn a_non_reflecting_velocity_is_refused() {
     let mut scene = repository_scene("open_channel_re10.json");
     scene["open_boundaries"][1]["velocity"] =

@@ -177,7 +177,17 @@
 //! no longer resists its own emptying, and the inflow of Re = 389 ran
 //! into a jet of 2.2 with backflow beside its walls by t = 50 (a particle
 //! into the top wall at t = 148), Re = 100 into the top wall beside the
-//! outflow at t = 1077. The outflow's buffer comes next.
+//! outflow at t = 1077.
+//!
+//! The outflows now take the developed flow from the fluid beside them
+//! (`velocity` `developed`, `sph_boundary::Prescription::Developed`; the
+//! inflows stay guided). Re = 389 (one thread beside another run, 334 s)
+//! runs to its end, t = 600 (8164 steps, 8028 particles): x_r/S = 6.27
+//! (−21.6 %), profiles 19.1, 18.9, 21.6 and 27.6 % off, each carrying
+//! 39–42 % more flux than the grid's, mass error 2.09 % (the paper's
+//! 2.13 %; 5056 fluid particles at the start, 5019 at the end). Re = 100
+//! (321 s): x_r/S = 2.47 (−13.4 %), profiles 6.3, 6.7, 7.4 and 8.2 % off
+//! (from 14–16 %), flux 11 % high (from 25 %), mass error 0.11 %.
 //!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
