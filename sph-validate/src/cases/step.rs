@@ -188,6 +188,18 @@
 //! 2.13 %; 5056 fluid particles at the start, 5019 at the end). Re = 100
 //! (321 s): x_r/S = 2.47 (−13.4 %), profiles 6.3, 6.7, 7.4 and 8.2 % off
 //! (from 14–16 %), flux 11 % high (from 25 %), mass error 0.11 %.
+//! Measured, not taken: the inflows developed as well (both buffers
+//! without dynamics of their own). Re = 100 then carries the grid's flux
+//! within 2.4 % and its profiles come within 3.4–4.4 % of the grid's, but
+//! its fluid mass grows steadily, by 2.66 % at t = 3000 (1112.3 → 1142.0,
+//! 4729 → 4924 particles; not levelling off), and x_r/S = 2.36 (−17.4 %);
+//! Re = 389, driven by its levels' difference alone, carries 61–65 % more
+//! flux than the grid's (profiles 29–36 % off, x_r/S 7.13, mass 0.22 %).
+//! So the guided inflows' own dynamics carry Re = 100's remaining 11 %
+//! excess, and something in the pressure the fluid sees at the levels
+//! (not yet traced) lets Re = 389 run 40–65 % fast: the Poiseuille losses
+//! of its two channels alone at the flux it reaches exceed the 0.2673
+//! between its levels.
 //!
 //! The quick tolerances below are the paper-level ones until a run
 //! measures the convergence they must be derived from.
