@@ -721,29 +721,26 @@ impl<const D: usize> OpenBoundary<D> {
     fn impose_developed(&mut self, particles: &mut Particles<D>, spacing: f64) {
         let n = self.threshold.normal;
         let across = |d: Vector<D>| (d - n * d.dot(&n)).norm();
-        self.beside.clear();
-        self.beside.extend((0..particles.len()).filter_map(|j| {
-            let x = particles.position[j];
-            let s = self.threshold.signed_distance(&x);
-            (particles.kind[j] == ParticleKind::Fluid
-                && s > -self.width
-                && s <= 0.0
-                && self.threshold.spans(&x))
-            .then(|| (x, particles.velocity[j].dot(&n)))
-        }));
-        if self.beside.is_empty() {
-            return;
+        let mut beside = std::mem::take(&mut self.beside);
+        beside.clear();
+        beside.extend(
+            (0..particles.len())
+                .filter(|&j| self.is_beside(particles, j))
+                .map(|j| (particles.position[j], particles.velocity[j].dot(&n))),
+        );
+        if !beside.is_empty() {
+            let mean = beside.iter().map(|b| b.1).sum::<f64>() / beside.len() as f64;
+            for &i in &self.slots {
+                let x = particles.position[i];
+                let (sum, weights) = beside.iter().fold((0.0, 0.0), |(sum, weights), (y, u)| {
+                    let w = (1.0 - across(y - x) / spacing).max(0.0);
+                    (sum + w * u, weights + w)
+                });
+                let u = if weights > 0.0 { sum / weights } else { mean };
+                particles.velocity[i] = n * u;
+            }
         }
-        let mean = self.beside.iter().map(|b| b.1).sum::<f64>() / self.beside.len() as f64;
-        for &i in &self.slots {
-            let x = particles.position[i];
-            let (sum, weights) = self.beside.iter().fold((0.0, 0.0), |(sum, weights), (y, u)| {
-                let w = (1.0 - across(y - x) / spacing).max(0.0);
-                (sum + w * u, weights + w)
-            });
-            let u = if weights > 0.0 { sum / weights } else { mean };
-            particles.velocity[i] = n * u;
-        }
+        self.beside = beside;
     }
 
     /// The pressure of [`NonReflecting`], or the level of
@@ -802,18 +799,20 @@ impl<const D: usize> OpenBoundary<D> {
         let n = self.threshold.normal;
         let (mut sum, mut count) = (0.0, 0usize);
         for i in 0..particles.len() {
-            let x = particles.position[i];
-            let s = self.threshold.signed_distance(&x);
-            if particles.kind[i] == ParticleKind::Fluid
-                && s > -self.width
-                && s <= 0.0
-                && self.threshold.spans(&x)
-            {
+            if self.is_beside(particles, i) {
                 sum += particles.velocity[i].dot(&n);
                 count += 1;
             }
         }
         (count > 0).then(|| sum / count as f64)
+    }
+
+    /// Whether particle i is fluid within R of the threshold on the fluid's
+    /// side (−R < s ≤ 0), within its extent.
+    fn is_beside(&self, particles: &Particles<D>, i: usize) -> bool {
+        let x = particles.position[i];
+        let s = self.threshold.signed_distance(&x);
+        particles.kind[i] == ParticleKind::Fluid && s > -self.width && s <= 0.0 && self.threshold.spans(&x)
     }
 
     /// The buffer's pressure at its threshold: the mean pressure of its
