@@ -271,8 +271,13 @@ impl<const D: usize> Threshold<D> {
     /// Whether `x` lies within the threshold's extent along itself.
     #[inline]
     pub fn spans(&self, x: &Point<D>) -> bool {
-        let offset = x - self.point;
-        (offset - self.normal * self.normal.dot(&offset)).norm() <= self.half_width
+        self.across(&(x - self.point)) <= self.half_width
+    }
+
+    /// The length of the part of `d` across the normal.
+    #[inline]
+    fn across(&self, d: &Vector<D>) -> f64 {
+        (d - self.normal * self.normal.dot(d)).norm()
     }
 }
 
@@ -720,7 +725,6 @@ impl<const D: usize> OpenBoundary<D> {
     /// fluid leaves the buffer no dynamics of its own.
     fn impose_developed(&mut self, particles: &mut Particles<D>, spacing: f64) {
         let n = self.threshold.normal;
-        let across = |d: Vector<D>| (d - n * d.dot(&n)).norm();
         let mut beside = std::mem::take(&mut self.beside);
         beside.clear();
         beside.extend(
@@ -733,7 +737,7 @@ impl<const D: usize> OpenBoundary<D> {
             for &i in &self.slots {
                 let x = particles.position[i];
                 let (sum, weights) = beside.iter().fold((0.0, 0.0), |(sum, weights), (y, u)| {
-                    let w = (1.0 - across(y - x) / spacing).max(0.0);
+                    let w = (1.0 - self.threshold.across(&(y - x)) / spacing).max(0.0);
                     (sum + w * u, weights + w)
                 });
                 let u = if weights > 0.0 { sum / weights } else { mean };
@@ -1010,10 +1014,7 @@ impl<const D: usize> OpenBoundary<D> {
         let s_fresh = self.threshold.signed_distance(&fresh.position);
         let mut track: Vec<f64> = self
             .standing(particles, spawned)
-            .filter(|x| {
-                let d = x - fresh.position;
-                (d - n * d.dot(&n)).norm() < 0.5 * spacing
-            })
+            .filter(|x| self.threshold.across(&(x - fresh.position)) < 0.5 * spacing)
             .map(|x| self.threshold.signed_distance(&x))
             .filter(|&s| s > 0.0 && s <= self.width)
             .collect();
