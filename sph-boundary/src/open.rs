@@ -393,6 +393,10 @@ pub struct OpenBoundary<const D: usize> {
     arrivals: Vec<Option<Point<D>>>,
     /// Whether its particles move along the normal only (`guided`).
     guided: bool,
+    /// Whether the mean of u·n over its particles is held (`holding_flux`).
+    holds_flux: bool,
+    /// That mean, taken at the start.
+    held_flux: Option<f64>,
     /// The fluid beside the threshold (position, u·n), reused by
     /// `impose_developed`.
     beside: Vec<(Point<D>, f64)>,
@@ -426,6 +430,8 @@ impl<const D: usize> OpenBoundary<D> {
             leaving: Vec::new(),
             arrivals: Vec::new(),
             guided: false,
+            holds_flux: false,
+            held_flux: None,
             beside: Vec::new(),
             started: false,
             totals: BufferTotals::default(),
@@ -454,6 +460,36 @@ impl<const D: usize> OpenBoundary<D> {
     /// developed duct flow, while its velocity evolves (see `guides`).
     pub fn guided(mut self) -> Self {
         self.guided = true;
+        self
+    }
+
+    /// Holds the flux through the buffer at its start: before every rate
+    /// evaluation the buffer's velocities are shifted along n by one amount
+    /// that brings their volume-weighted mean Σ V u·n / Σ V to its value once
+    /// the start's values were set, and the mean of their accelerations
+    /// along n is taken out after the rates. The profile (each particle's
+    /// difference from the mean) and the pressure evolve.
+    ///
+    /// Decision: a flow defined by its Reynolds number whose inflow is
+    /// prescribed at the start only (the backward-facing step at Re = 389,
+    /// §4.3.1; the paper does not say what keeps it going) holds the start's
+    /// flux, not a pressure difference between the buffers' levels. Across a
+    /// sudden expansion the static pressure rises by βρU2(U1 − U2) (β = 6/5
+    /// for the parabola), as the flux squared, while the channels' Poiseuille
+    /// losses grow with the flux: the drop that drives Re = 389 is only 0.080
+    /// of ρ0c0² = 100 by the momentum balance, and the flux a level settles
+    /// at is set by whatever else dissipates, if it settles. Measured at
+    /// Δx = S/10 (the inlet channel's Σ V u over its length, against the
+    /// start's): levels 0.2673 apart (the Poiseuille losses plus
+    /// Borda–Carnot's head loss taken for a static drop) carried 14, 21 and
+    /// 38 % more at t = 200, 400 and 600, still rising; levels 0.080 apart
+    /// 6, 16 and 24 % less, still falling. Held, snapshots every 100 from
+    /// t = 200 to 600 carry 93.5–99.3 % of the start's flux in the inlet
+    /// channel and 97.5–100.6 % downstream (x ∈ [40, 100]), and the pressure
+    /// beside the inflow (1.0–1.3) sits 0.14 above the outflow's (0.92–1.1)
+    /// on average.
+    pub fn holding_flux(mut self) -> Self {
+        self.holds_flux = true;
         self
     }
 
@@ -704,6 +740,34 @@ impl<const D: usize> OpenBoundary<D> {
                 let u = particles.velocity[i];
                 particles.velocity[i] = n * u.dot(&n);
             }
+        }
+        if self.holds_flux {
+            self.hold_flux(particles);
+        }
+    }
+
+    /// The volume-weighted mean of v·n over the buffer's particles, for
+    /// the vectors `v` of its slots; none for an empty buffer.
+    fn normal_mean(&self, particles: &Particles<D>, v: impl Fn(usize) -> Vector<D>) -> Option<f64> {
+        let n = self.threshold.normal;
+        let (sum, volume) = self.slots.iter().fold((0.0, 0.0), |(sum, volume), &i| {
+            let w = particles.mass[i] / particles.density[i];
+            (sum + w * v(i).dot(&n), volume + w)
+        });
+        (volume > 0.0).then(|| sum / volume)
+    }
+
+    /// Shifts the buffer's velocities along n by one amount that brings
+    /// their volume-weighted mean u·n to the one held (taken here the first
+    /// time).
+    fn hold_flux(&mut self, particles: &mut Particles<D>) {
+        let Some(mean) = self.normal_mean(particles, |i| particles.velocity[i]) else {
+            return;
+        };
+        let target = *self.held_flux.get_or_insert(mean);
+        let shift = self.threshold.normal * (target - mean);
+        for &i in &self.slots {
+            particles.velocity[i] += shift;
         }
     }
 
@@ -1107,6 +1171,8 @@ struct OpenState<const D: usize> {
     relaxed_offset: Option<f64>,
     #[serde(default)]
     relaxed_at: Option<f64>,
+    #[serde(default)]
+    held_flux: Option<f64>,
 }
 
 impl<const D: usize> Boundary<D> for OpenBoundary<D> {
@@ -1127,6 +1193,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             relaxed_velocity: self.relaxed_velocity,
             relaxed_offset: self.relaxed_offset,
             relaxed_at: self.relaxed_at,
+            held_flux: self.held_flux,
         };
         serde_json::to_value(state).expect("an open boundary's state serializes")
     }
@@ -1144,6 +1211,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
         self.relaxed_velocity = state.relaxed_velocity;
         self.relaxed_offset = state.relaxed_offset;
         self.relaxed_at = state.relaxed_at;
+        self.held_flux = state.held_flux;
         Ok(())
     }
 
@@ -1166,7 +1234,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
 
     fn after_rates(
         &mut self,
-        _particles: &Particles<D>,
+        particles: &Particles<D>,
         rates: &mut [Rates<D>],
         _ctx: &HookContext<D>,
     ) -> HookResult {
@@ -1181,6 +1249,13 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             }
             if hold_pressure {
                 rates[i].density_rate = 0.0;
+            }
+        }
+        if self.holds_flux {
+            if let Some(mean) = self.normal_mean(particles, |i| rates[i].acceleration) {
+                for &i in &self.slots {
+                    rates[i].acceleration -= n * mean;
+                }
             }
         }
         Ok(())

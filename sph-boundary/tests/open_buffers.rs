@@ -5,7 +5,8 @@
 //! nearer the threshold stays; one past the far end is deleted exactly once,
 //! when an image takes its place; a fluid particle that enters a buffer
 //! joins it; prescribed quantities hold against the rates; a developed
-//! outflow takes the fluid's profile beside it; every buffer
+//! outflow takes the fluid's profile beside it; an inflow holding its flux
+//! keeps the start's mean u·n; every buffer
 //! particle has one image R beyond it; a free-surface level sets the
 //! buffer's mean pressure. Hooks are called directly.
 
@@ -474,6 +475,77 @@ fn a_developed_outflow_takes_the_fluids_profile_beside_its_threshold() {
         "held against the rates"
     );
     assert_eq!(rates[buffer[0]].density_rate, 1.0, "the pressure evolves");
+}
+
+/// The volume-weighted mean of u·n over particles `slots` (n = −x).
+fn inflow_flux(particles: &Particles<2>, slots: &[usize], u: impl Fn(usize) -> Vector<2>) -> f64 {
+    let volume: f64 = slots
+        .iter()
+        .map(|&i| particles.mass[i] / particles.density[i])
+        .sum();
+    let flux: f64 = slots
+        .iter()
+        .map(|&i| particles.mass[i] / particles.density[i] * -u(i).x)
+        .sum();
+    flux / volume
+}
+
+#[test]
+fn an_inflow_holding_its_flux_keeps_the_starts_mean_and_lets_the_profile_evolve() {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let buffer: Vec<usize> = [(-0.05, 0.1, 10.0), (-0.15, 0.3, 12.0), (-0.25, 0.5, 9.0)]
+        .iter()
+        .map(|&(x, y, mass)| {
+            particles.push(Particle {
+                mass,
+                ..particle(x, y, ParticleKind::Inflow, 1)
+            });
+            particles.len() - 1
+        })
+        .collect();
+    let at_start = |x: &Vector<2>, _: f64| Vector::<2>::new(0.5 + x.y, 0.1);
+    let mut inlet = inflow()
+        .velocity(Prescription::AtStart(Box::new(at_start)))
+        .holding_flux();
+    inlet.before_neighbours(&mut particles, &ctx).unwrap();
+    let start = inflow_flux(&particles, &buffer, |i| particles.velocity[i]);
+    let evolved = |y: f64| Vector::<2>::new(0.3 + 2.0 * y, 0.2);
+    for &i in &buffer {
+        let y = particles.position[i].y;
+        particles.velocity[i] += evolved(y);
+    }
+    inlet.before_neighbours(&mut particles, &ctx).unwrap();
+    let held = inflow_flux(&particles, &buffer, |i| particles.velocity[i]);
+    assert!(
+        (held - start).abs() < 1e-12,
+        "flux {held} against the start's {start}"
+    );
+    let (a, b) = (buffer[0], buffer[2]);
+    let (ya, yb) = (particles.position[a].y, particles.position[b].y);
+    let difference = particles.velocity[b].x - particles.velocity[a].x;
+    assert!(
+        (difference - 3.0 * (yb - ya)).abs() < 1e-12,
+        "the profile evolves: {difference}"
+    );
+    assert!(
+        (particles.velocity[a].y - 0.3).abs() < 1e-12,
+        "across n untouched"
+    );
+    let kernel = ScaledKernel::<WendlandC2, 2>::new(prm.smoothing_length());
+    let neighbours = NeighbourList::for_positions(&particles.position, &kernel, &periodic).unwrap();
+    inlet.before_rates(&mut particles, &neighbours, &ctx).unwrap();
+    let mut rates: Vec<Rates<2>> = (0..particles.len())
+        .map(|i| Rates {
+            density_rate: 1.0,
+            acceleration: Vector::<2>::new(1.0 + particles.position[i].y, 1.0),
+        })
+        .collect();
+    inlet.after_rates(&particles, &mut rates, &ctx).unwrap();
+    let mean = inflow_flux(&particles, &buffer, |i| rates[i].acceleration);
+    assert!(mean.abs() < 1e-12, "mean acceleration along n {mean}");
+    assert_eq!(rates[a].acceleration.y, 1.0, "across n untouched");
 }
 
 /// Velocity and acceleration of an evolved inflow buffer, and of a fluid

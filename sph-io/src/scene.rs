@@ -344,6 +344,10 @@ pub struct OpenBoundarySpec {
     /// duct flow, with an evolved velocity and no free surface.
     #[serde(default)]
     pub guided: bool,
+    /// Whether the flux through the buffer is held at its start
+    /// (sph_boundary's `OpenBoundary::holding_flux`; default false).
+    #[serde(default)]
+    pub hold_flux: bool,
 }
 
 /// How long to run.
@@ -600,6 +604,22 @@ impl Scene {
                      is held",
                 ));
             }
+            if b.hold_flux && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen | Mode::Developed) {
+                return Err(refuse(
+                    at("hold_flux"),
+                    true,
+                    "holds the flux of an evolved velocity (evolved or at_start); a prescribed, frozen or \
+                     developed one sets its own",
+                ));
+            }
+            if b.hold_flux && matches!(b.pressure, Mode::NonReflecting(_) | Mode::NonReflectingSurface(_)) {
+                return Err(refuse(
+                    at("hold_flux"),
+                    true,
+                    "not with a non-reflecting level: a held flux reflects the waves the level lets out; \
+                     the pressure is evolved, prescribed, at_start or frozen",
+                ));
+            }
             if b.guided && self.parameters.free_surface.is_some() {
                 return Err(refuse(
                     at("guided"),
@@ -828,6 +848,9 @@ impl Scene {
                     .pressure(scalar_mode(&b.pressure, prm));
                 if b.guided {
                     buffer = buffer.guided();
+                }
+                if b.hold_flux {
+                    buffer = buffer.holding_flux();
                 }
                 match b.pressure {
                     Mode::NonReflecting(condition) => buffer.non_reflecting(condition),

@@ -282,6 +282,23 @@ fn a_developed_pressure_and_a_guided_developed_velocity_are_refused() {
 }
 
 #[test]
+fn a_held_flux_is_refused_for_a_held_velocity_and_with_a_non_reflecting_level() {
+    let mut scene = repository_scene("backward_facing_step_re389.json");
+    build(&scene).expect("the inflow holds the flux of its evolved velocity");
+    scene["open_boundaries"][0]["velocity"] = json!("developed");
+    scene["open_boundaries"][0]["guided"] = json!(false);
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[0].hold_flux", "{e}");
+    assert!(e.allowed.contains("evolved velocity"), "{e}");
+    let mut scene = repository_scene("backward_facing_step_re389.json");
+    scene["open_boundaries"][0]["pressure"] =
+        json!({ "non_reflecting": { "pressure": 1.0, "relaxation_time": 13.0 } });
+    let e = refused(&scene);
+    assert_eq!(e.field, "open_boundaries[0].hold_flux", "{e}");
+    assert!(e.allowed.contains("non-reflecting level"), "{e}");
+}
+
+#[test]
 fn a_non_reflecting_velocity_is_refused() {
     let mut scene = repository_scene("open_channel_re10.json");
     scene["open_boundaries"][1]["velocity"] =

@@ -130,13 +130,14 @@ pub fn all_cases() -> Vec<&'static dyn Case> {
         &cases::taylor_green::CASE,
         &cases::open_channel::RE10,
         &cases::open_channel::RE100,
+        &cases::step::RE100,
     ]
 }
 
 /// Cases written but not yet in the gate, run by `all --candidates`: what
 /// stops each is in its module doc.
 pub fn candidate_cases() -> Vec<&'static dyn Case> {
-    vec![&cases::cylinder::CASE, &cases::step::RE389, &cases::step::RE100]
+    vec![&cases::cylinder::CASE, &cases::step::RE389]
 }
 
 /// The cases (the candidates instead with `candidates`) whose name contains
