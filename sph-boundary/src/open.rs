@@ -468,7 +468,11 @@ impl<const D: usize> OpenBoundary<D> {
     /// that brings their volume-weighted mean Σ V u·n / Σ V to its value once
     /// the start's values were set, and the mean of their accelerations
     /// along n is taken out after the rates. The profile (each particle's
-    /// difference from the mean) and the pressure evolve.
+    /// difference from the mean) and the pressure evolve. What is held is
+    /// the flux per unit of the particles' volume: where they fall short of
+    /// the buffer's area the flux falls with them (the step at Re = 389 with
+    /// c0 = 20 carried 7.7 % less than its start at t = 600, its fluid mass
+    /// 2.2 % below the start's; with the scene's c0 = 10, 0.3 % more).
     ///
     /// Decision: a flow defined by its Reynolds number whose inflow is
     /// prescribed at the start only (the backward-facing step at Re = 389,

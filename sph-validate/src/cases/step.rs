@@ -44,7 +44,13 @@
 //! gate. Its flow is not steady at t = 600: near-wall samples of the S/10
 //! run every 100 from t = 200 give x_r/S between 5.1 and 6.3, and a
 //! recirculation on the top wall over x/S ≈ 5.5–10 that the grid solution
-//! does not have.
+//! does not have. Two diagnostics at S/10 (scratch builds, one thread): the
+//! parabola prescribed at the inflow for the whole run, as the grid has it,
+//! gives the same (x_r/S 5.94, −25.7 %; profiles 8.2, 9.4, 9.4, 14.0 %), so
+//! the inflow is not what holds it back; c0 = 20 instead of 10 (Ma 0.05,
+//! twice the steps) gives x_r/S 6.66 (−16.7 %; profiles 9.4, 10.3, 15.0,
+//! 12.3 %) although the flux at the stations falls 7.7 % below the held
+//! one (the fluid mass 2.2 % below its start).
 //!
 //! Tried and dropped (each at S/10; the history is in the repository's log):
 //! - guided outflows whose velocity evolves: fed unevenly by the fluid
