@@ -41,7 +41,9 @@
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
 //! paper's h1/32: a candidate (`registry::candidate_cases`), not in the
-//! gate. Its flow is not steady at t = 600: near-wall samples of the S/10
+//! gate. At S/20 (one thread beside another run) it stopped at t = 315.87
+//! (step 8595), a fluid particle 0.063 inside the top wall at x = −25.22,
+//! 0.78 past the inflow's threshold. Its flow is not steady at t = 600: near-wall samples of the S/10
 //! run every 100 from t = 200 give x_r/S between 5.1 and 6.3, and a
 //! recirculation on the top wall over x/S ≈ 5.5–10 that the grid solution
 //! does not have. Two diagnostics at S/10 (scratch builds, one thread): the
