@@ -28,6 +28,7 @@
 //! |---|---|---|---|---|---|---|
 //! | 100 | S/10 | 2.47 (−13.4 %) | 6.3, 6.7, 7.4, 8.2 % | +11 % | 0.11 % | 321 s |
 //! | 100 | S/15 | 2.68 (−6.0 %) | 2.6, 2.9, 3.3, 3.5 % | +4.1 % | 0.46 % | 1084 s |
+//! | 100 | h1/25 (paper) | 2.52 (−11.6 %) | 5.9, 5.8, 6.0, 6.3 % | −7.5 % | 1.56 % | 2224 s, 2 threads |
 //! | 389 | S/10 | 5.96 (−25.5 %) | 6.9, 9.7, 11.9, 17.8 % | +0.3 % | 0.02 % | 238 s |
 //! | 389 | S/15 | 6.39 (−20.1 %) | 5.3, 7.5, 7.7, 14.3 % | −1.2 % | 0.88 % | 1131 s |
 //!
@@ -38,21 +39,34 @@
 //! profiles, inside the 5 %. Its quick tolerances are the S/10
 //! errors with a margin of about a fifth (below, `RE100_QUICK`).
 //!
+//! But the paper level is not steady by t = 3000 (`sph-validate run` on the
+//! scene, snapshots every 250, the metrics computed from them by a script
+//! that reproduces this case's numbers to four digits on an S/10 run): the
+//! Reynolds number of its flux is 95, 103, 107, 107, 105, 101, 97, 93 and
+//! 92.5 at t = 1000, 1250, … 3000, and x_r/S 2.36, 2.59, 2.80, 2.90, 2.89,
+//! 2.81, 2.74, 2.66, 2.52; at t = 2250 it met the paper's tolerances
+//! (x_r/S −1.5 %, profiles 1.3–1.6 %, flux +1.1 %), at its end it does not
+//! (the table). At S/10 the same series holds at 108–114 from t = 1250 on
+//! (x_r/S 2.30–2.66), so the quick level's numbers are those of a steady
+//! state, and the S/15 row may be a phase of the same slow swing: the
+//! convergence above is two points of a flow whose finest run still moves.
+//!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
 //! paper's h1/32: a candidate (`registry::candidate_cases`), not in the
 //! gate. At S/20 (one thread beside another run) it stopped at t = 315.87
 //! (step 8595), a fluid particle 0.063 inside the top wall at x = −25.22,
-//! 0.78 past the inflow's threshold. Its flow is not steady at t = 600: near-wall samples of the S/10
-//! run every 100 from t = 200 give x_r/S between 5.1 and 6.3, and a
-//! recirculation on the top wall over x/S ≈ 5.5–10 that the grid solution
-//! does not have. Two diagnostics at S/10 (scratch builds, one thread): the
-//! parabola prescribed at the inflow for the whole run, as the grid has it,
-//! gives the same (x_r/S 5.94, −25.7 %; profiles 8.2, 9.4, 9.4, 14.0 %), so
-//! the inflow is not what holds it back; c0 = 20 instead of 10 (Ma 0.05,
-//! twice the steps) gives x_r/S 6.66 (−16.7 %; profiles 9.4, 10.3, 15.0,
-//! 12.3 %) although the flux at the stations falls 7.7 % below the held
-//! one (the fluid mass 2.2 % below its start).
+//! 0.78 past the inflow's threshold. Its flow is not steady at t = 600:
+//! near-wall samples of the S/10 run every 100 from t = 200 give x_r/S
+//! between 5.1 and 6.3, and a recirculation on the top wall over
+//! x/S ≈ 5.5–10 that the grid solution does not have. Two diagnostics at
+//! S/10 (scratch builds, one thread): the parabola prescribed at the inflow
+//! for the whole run, as the grid has it, gives the same (x_r/S 5.94,
+//! −25.7 %; profiles 8.2, 9.4, 9.4, 14.0 %), so the inflow is not what holds
+//! it back; c0 = 20 instead of 10 (Ma 0.05, twice the steps) gives x_r/S
+//! 6.66 (−16.7 %; profiles 9.4, 10.3, 15.0, 12.3 %) although the flux at
+//! the stations falls 7.7 % below the held one (the fluid mass 2.2 % below
+//! its start).
 //!
 //! Tried and dropped (each at S/10; the history is in the repository's log):
 //! - guided outflows whose velocity evolves: fed unevenly by the fluid
@@ -125,9 +139,10 @@ const QUICK_SPACING: f64 = STEP / 10.0;
 
 /// Re = 100 at the quick level: its S/10 errors (x_r/S 13.4 % short, the
 /// profiles 6.3–8.2 % off) with a margin of about a fifth, x_r/S within
-/// 16 % and the profiles within 10 %, which its second-order convergence
-/// (module doc) carries inside the paper's 5 % at h1/25; the mass error the
-/// issue's 2 % (0.11 % measured at S/10, 0.46 % at S/15).
+/// 16 % and the profiles within 10 %: at S/10 the flow is steady from
+/// t ≈ 1250 and these errors fall at about second order to S/15; the finer
+/// runs still move at t = 3000 (module doc). The mass error the 2 %
+/// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25).
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.16,
