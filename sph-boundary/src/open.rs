@@ -397,8 +397,8 @@ pub struct OpenBoundary<const D: usize> {
     holds_flux: bool,
     /// That mean, taken at the start.
     held_flux: Option<f64>,
-    /// The fluid beside the threshold (position, u·n), reused by
-    /// `impose_developed`.
+    /// The fluid beside the threshold (position, u·n) at the current rate
+    /// evaluation (`gather_beside`).
     beside: Vec<(Point<D>, f64)>,
     /// Whether the `AtStart` values have been applied.
     started: bool,
@@ -732,7 +732,11 @@ impl<const D: usize> OpenBoundary<D> {
                 particles.density[i] = ctx.eos.density(p);
             }
         }
-        if matches!(self.velocity, Prescription::Developed) {
+        let developed = matches!(self.velocity, Prescription::Developed);
+        if developed || self.non_reflecting.is_some() {
+            self.gather_beside(particles);
+        }
+        if developed {
             self.impose_developed(particles, ctx.parameters.particle_spacing);
         }
         if let Some(condition) = self.non_reflecting {
@@ -791,28 +795,20 @@ impl<const D: usize> OpenBoundary<D> {
     /// fluid (step.rs). The developed flow that the images and the guidance
     /// assume has the fluid's own profile in the buffer; taking it from the
     /// fluid leaves the buffer no dynamics of its own.
-    fn impose_developed(&mut self, particles: &mut Particles<D>, spacing: f64) {
+    fn impose_developed(&self, particles: &mut Particles<D>, spacing: f64) {
+        let Some(mean) = self.upstream_normal_velocity() else {
+            return;
+        };
         let n = self.threshold.normal;
-        let mut beside = std::mem::take(&mut self.beside);
-        beside.clear();
-        beside.extend(
-            (0..particles.len())
-                .filter(|&j| self.is_beside(particles, j))
-                .map(|j| (particles.position[j], particles.velocity[j].dot(&n))),
-        );
-        if !beside.is_empty() {
-            let mean = beside.iter().map(|b| b.1).sum::<f64>() / beside.len() as f64;
-            for &i in &self.slots {
-                let x = particles.position[i];
-                let (sum, weights) = beside.iter().fold((0.0, 0.0), |(sum, weights), (y, u)| {
-                    let w = (1.0 - self.threshold.across(&(y - x)) / spacing).max(0.0);
-                    (sum + w * u, weights + w)
-                });
-                let u = if weights > 0.0 { sum / weights } else { mean };
-                particles.velocity[i] = n * u;
-            }
+        for &i in &self.slots {
+            let x = particles.position[i];
+            let (sum, weights) = self.beside.iter().fold((0.0, 0.0), |(sum, weights), (y, u)| {
+                let w = (1.0 - self.threshold.across(&(y - x)) / spacing).max(0.0);
+                (sum + w * u, weights + w)
+            });
+            let u = if weights > 0.0 { sum / weights } else { mean };
+            particles.velocity[i] = n * u;
         }
-        self.beside = beside;
     }
 
     /// The pressure of [`NonReflecting`], or the level of
@@ -821,7 +817,7 @@ impl<const D: usize> OpenBoundary<D> {
     /// arrive from; the buffer's own particles, whose pressure is held, feel
     /// no gradient to move with a wave).
     fn impose_non_reflecting(&mut self, particles: &mut Particles<D>, ctx: &HookContext<D>, level: Level) {
-        let Some(mean) = self.upstream_normal_velocity(particles) else {
+        let Some(mean) = self.upstream_normal_velocity() else {
             return;
         };
         let elapsed = self.relaxed_at.map_or(0.0, |t| (ctx.time - t).max(0.0));
@@ -865,18 +861,27 @@ impl<const D: usize> OpenBoundary<D> {
         }
     }
 
-    /// ū_n: the mean of u·n over the fluid within R upstream of the
-    /// threshold; none where no fluid is there.
-    fn upstream_normal_velocity(&self, particles: &Particles<D>) -> Option<f64> {
+    /// Gathers the fluid beside the threshold ([`Self::is_beside`]) with its
+    /// u·n, in particle order, for the developed profile and the non-reflecting
+    /// mean of one rate evaluation (the buffer's own velocities, which those
+    /// set, are not among them).
+    fn gather_beside(&mut self, particles: &Particles<D>) {
         let n = self.threshold.normal;
-        let (mut sum, mut count) = (0.0, 0usize);
-        for i in 0..particles.len() {
-            if self.is_beside(particles, i) {
-                sum += particles.velocity[i].dot(&n);
-                count += 1;
-            }
-        }
-        (count > 0).then(|| sum / count as f64)
+        let mut beside = std::mem::take(&mut self.beside);
+        beside.clear();
+        beside.extend(
+            (0..particles.len())
+                .filter(|&j| self.is_beside(particles, j))
+                .map(|j| (particles.position[j], particles.velocity[j].dot(&n))),
+        );
+        self.beside = beside;
+    }
+
+    /// ū_n: the mean of u·n over the fluid gathered beside the threshold;
+    /// none where no fluid is there.
+    fn upstream_normal_velocity(&self) -> Option<f64> {
+        let sum: f64 = self.beside.iter().map(|b| b.1).sum();
+        (!self.beside.is_empty()).then(|| sum / self.beside.len() as f64)
     }
 
     /// Whether particle i is fluid within R of the threshold on the fluid's

@@ -314,6 +314,14 @@ pub enum Mode<F> {
     Developed,
 }
 
+impl<F> Mode<F> {
+    /// Whether the mode holds the quantity against the SPH rates (sph_boundary's
+    /// held prescriptions): prescribed, frozen or developed.
+    fn is_held(&self) -> bool {
+        matches!(self, Mode::Prescribed(_) | Mode::Frozen | Mode::Developed)
+    }
+}
+
 /// An inflow or outflow buffer.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -596,7 +604,7 @@ impl Scene {
                      frozen, non_reflecting or non_reflecting_surface",
                 ));
             }
-            if b.guided && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen | Mode::Developed) {
+            if b.guided && b.velocity.is_held() {
                 return Err(refuse(
                     at("guided"),
                     true,
@@ -604,7 +612,7 @@ impl Scene {
                      is held",
                 ));
             }
-            if b.hold_flux && matches!(b.velocity, Mode::Prescribed(_) | Mode::Frozen | Mode::Developed) {
+            if b.hold_flux && b.velocity.is_held() {
                 return Err(refuse(
                     at("hold_flux"),
                     true,
