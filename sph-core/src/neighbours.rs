@@ -16,6 +16,9 @@
 //! The pair list is rebuilt at every rate evaluation; each pair stores
 //! r_ij = r_i − r_j, W_ij and ∇_i W_ij, so that the passes of an evaluation
 //! (renormalization, rates, shifting, boundaries) share one kernel evaluation.
+//! A pass that is the only reader of most particles' pairs forms them on the
+//! fly instead ([`PairStream`]), in the same order, and the list then holds
+//! only the particles others read ([`NeighbourList::build_where`]).
 
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::math::Vector;
@@ -451,11 +454,75 @@ struct Block<const D: usize> {
     first: usize,
     /// `starts[k]..starts[k + 1]` indexes the pairs of particle `first + k`.
     starts: Vec<u32>,
+    /// Whether the pairs of particle `first + k` are stored (see
+    /// [`NeighbourList::build_where`]).
+    held: Vec<bool>,
     pairs: Vec<Pair<D>>,
-    /// Every particle of the stencil of one particle, within R packed first.
-    scratch: Vec<Candidate<D>>,
+    former: PairFormer<D>,
+}
+
+/// Forms the pairs of one particle at a time: the particles of its stencil
+/// within R packed first, then their kernel values, in cell order.
+///
+/// The scan packs without a branch (the slot advances only for those within
+/// R; about half of a 5^D stencil lies outside the support, and a branch on
+/// them mispredicts), then evaluates the kernel on the packed ones only.
+#[derive(Debug, Clone, Default)]
+struct PairFormer<const D: usize> {
+    /// Every particle of the stencil, those within R packed first.
+    candidates: Vec<Candidate<D>>,
     /// W and (dW/dr)/r of the packed candidates, one array each.
     kernel_values: KernelValues,
+}
+
+impl<const D: usize> PairFormer<D> {
+    /// Appends the pairs of particle `i` to `out`.
+    #[inline(always)]
+    fn append<K: Kernel>(
+        &mut self,
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        i: usize,
+        out: &mut Vec<Pair<D>>,
+    ) {
+        let r2 = kernel.radius_squared();
+        let Self {
+            candidates,
+            kernel_values,
+        } = self;
+        let x_i = positions[i];
+        let mut n = 0;
+        grid.for_each_stencil_run(grid.cell_of[i], |range, shift| {
+            let slots = &grid.order[range];
+            if candidates.len() < n + slots.len() {
+                candidates.resize(n + slots.len(), Candidate::default());
+            }
+            for &j in slots {
+                let r_ij = x_i - (positions[j as usize] + shift);
+                let distance_squared = r_ij.norm_squared();
+                candidates[n] = Candidate {
+                    j,
+                    r_ij,
+                    distance_squared,
+                };
+                n += (distance_squared < r2 && j as usize != i) as usize;
+            }
+        });
+        kernel_values.evaluate(&candidates[..n], kernel);
+        let values = kernel_values.value.iter().zip(&kernel_values.gradient_factor);
+        out.extend(
+            candidates[..n]
+                .iter()
+                .zip(values)
+                .map(|(c, (&w, &gradient_factor))| Pair {
+                    j: c.j,
+                    w,
+                    gradient_factor,
+                    r_ij: c.r_ij,
+                }),
+        );
+    }
 }
 
 /// The kernel values of one particle's packed candidates as plain arrays of
@@ -515,12 +582,26 @@ impl<const D: usize> NeighbourList<D> {
         positions: &[Vector<D>],
         kernel: &ScaledKernel<K, D>,
     ) {
+        self.build_where(grid, positions, kernel, |_| true);
+    }
+
+    /// As [`NeighbourList::build`], storing the pairs only of the particles
+    /// where `hold(i)`: [`NeighbourList::of`] panics for the others (whose
+    /// pairs a [`PairStream`] forms instead), so that a pass cannot read an
+    /// empty list where pairs exist.
+    pub fn build_where<K: Kernel>(
+        &mut self,
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        hold: impl Fn(usize) -> bool + Sync,
+    ) {
         let n = positions.len();
         self.len = n;
         self.blocks.resize_with(n.div_ceil(BLOCK), Block::default);
         self.blocks.par_iter_mut().enumerate().for_each(|(b, block)| {
             block.first = b * BLOCK;
-            block.fill(grid, positions, kernel, (block.first + BLOCK).min(n));
+            block.fill(grid, positions, kernel, (block.first + BLOCK).min(n), &hold);
         });
     }
 
@@ -538,10 +619,19 @@ impl<const D: usize> NeighbourList<D> {
     }
 
     /// The neighbours of particle i, in cell order.
+    ///
+    /// # Panics
+    ///
+    /// If the list was built without the pairs of particle i
+    /// ([`NeighbourList::build_where`]).
     #[inline]
     pub fn of(&self, i: usize) -> &[Pair<D>] {
         let block = &self.blocks[i / BLOCK];
         let k = i - block.first;
+        assert!(
+            block.held[k],
+            "the pairs of particle {i} were not stored (NeighbourList::build_where)"
+        );
         &block.pairs[block.starts[k] as usize..block.starts[k + 1] as usize]
     }
 
@@ -562,64 +652,80 @@ impl<const D: usize> NeighbourList<D> {
 }
 
 impl<const D: usize> Block<D> {
-    /// Scans the stencil of every particle `first..end` and stores its pairs.
-    ///
-    /// The scan first packs the stencil particles within R into `scratch`
-    /// without a branch (the slot advances only for those within R; about half
-    /// of a 5^D stencil lies outside the support, and a branch on them
-    /// mispredicts), then evaluates the kernel on the packed ones only.
+    /// Forms and stores the pairs of every particle `first..end` where `hold` says so.
     fn fill<K: Kernel>(
         &mut self,
         grid: &CellGrid<D>,
         positions: &[Vector<D>],
         kernel: &ScaledKernel<K, D>,
         end: usize,
+        hold: &(impl Fn(usize) -> bool + Sync),
     ) {
-        let r2 = kernel.radius_squared();
         let Block {
             first,
             starts,
+            held,
             pairs,
-            scratch,
-            kernel_values,
+            former,
         } = self;
         starts.clear();
         starts.push(0);
+        held.clear();
         pairs.clear();
         for i in *first..end {
-            let x_i = positions[i];
-            let mut n = 0;
-            grid.for_each_stencil_run(grid.cell_of[i], |range, shift| {
-                let slots = &grid.order[range];
-                if scratch.len() < n + slots.len() {
-                    scratch.resize(n + slots.len(), Candidate::default());
-                }
-                for &j in slots {
-                    let r_ij = x_i - (positions[j as usize] + shift);
-                    let distance_squared = r_ij.norm_squared();
-                    scratch[n] = Candidate {
-                        j,
-                        r_ij,
-                        distance_squared,
-                    };
-                    n += (distance_squared < r2 && j as usize != i) as usize;
-                }
-            });
-            kernel_values.evaluate(&scratch[..n], kernel);
-            let values = kernel_values.value.iter().zip(&kernel_values.gradient_factor);
-            pairs.extend(
-                scratch[..n]
-                    .iter()
-                    .zip(values)
-                    .map(|(c, (&w, &gradient_factor))| Pair {
-                        j: c.j,
-                        w,
-                        gradient_factor,
-                        r_ij: c.r_ij,
-                    }),
-            );
+            let keep = hold(i);
+            if keep {
+                former.append(grid, positions, kernel, i, pairs);
+            }
+            held.push(keep);
             starts.push(pairs.len() as u32);
         }
+    }
+}
+
+/// The pairs of each particle formed when it is visited and never stored:
+/// for a pass that reads each particle's pairs once, so that they are read
+/// back from the first-level cache instead of a list in memory (40 bytes a
+/// pair, 64 pairs a particle with the quintic spline at h = 1.5Δx).
+///
+/// The pairs come in the order of [`NeighbourList::of`], so a sum over them
+/// is bit for bit that over the stored list, on any number of threads.
+#[derive(Debug, Clone, Default)]
+pub struct PairStream<const D: usize> {
+    /// One former and pair buffer per task of [`BLOCK`] particles, kept
+    /// between passes so that no pass allocates once they have grown.
+    tasks: Vec<(PairFormer<D>, Vec<Pair<D>>)>,
+}
+
+impl<const D: usize> PairStream<D> {
+    /// Calls `visit(i, pairs of i, &mut out[i])` for every particle `i` where
+    /// `wanted(i)`, with a grid built on the same `positions` with cells of
+    /// edge ≥ R/[`CELLS_PER_SUPPORT`]; `out` has one entry per particle.
+    pub fn for_each<K: Kernel, T: Send>(
+        &mut self,
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        out: &mut [T],
+        wanted: impl Fn(usize) -> bool + Sync,
+        visit: impl Fn(usize, &[Pair<D>], &mut T) + Sync,
+    ) {
+        assert_eq!(out.len(), positions.len(), "one output per particle");
+        self.tasks
+            .resize_with(out.len().div_ceil(BLOCK), Default::default);
+        out.par_chunks_mut(BLOCK)
+            .zip(self.tasks.par_iter_mut())
+            .enumerate()
+            .for_each(|(b, (chunk, (former, pairs)))| {
+                for (k, entry) in chunk.iter_mut().enumerate() {
+                    let i = b * BLOCK + k;
+                    if wanted(i) {
+                        pairs.clear();
+                        former.append(grid, positions, kernel, i, pairs);
+                        visit(i, pairs, entry);
+                    }
+                }
+            });
     }
 }
 
@@ -715,6 +821,53 @@ mod tests {
         let x3 = random_points::<3>(700, 1.0, 6);
         let all3 = Periodicity::all(Vector::<3>::zeros(), Vector::<3>::repeat(1.0));
         check_against_brute_force(&x3, 0.07, &all3);
+    }
+
+    #[test]
+    fn a_stream_forms_the_stored_pairs_in_their_order() {
+        let x = random_points::<2>(900, 1.0, 9);
+        let all = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(1.0));
+        let kernel = ScaledKernel::<WendlandC2, 2>::new(0.03);
+        let mut grid = CellGrid::default();
+        grid.build(&x, kernel.radius(), &all).unwrap();
+        let mut list = NeighbourList::default();
+        list.build(&grid, &x, &kernel);
+        let mut formed = vec![Vec::new(); x.len()];
+        PairStream::default().for_each(
+            &grid,
+            &x,
+            &kernel,
+            &mut formed,
+            |i| i % 7 != 3,
+            |_, pairs, out| *out = pairs.to_vec(),
+        );
+        for (i, pairs) in formed.iter().enumerate() {
+            if i % 7 == 3 {
+                assert!(pairs.is_empty(), "particle {i} was not wanted");
+            } else {
+                assert_eq!(pairs.as_slice(), list.of(i), "particle {i}");
+            }
+        }
+        assert!(list.pair_count() > 10 * x.len());
+    }
+
+    #[test]
+    fn a_list_built_where_holds_the_pairs_of_those_particles_only() {
+        let x = random_points::<2>(600, 1.0, 10);
+        let kernel = ScaledKernel::<WendlandC2, 2>::new(0.04);
+        let mut grid = CellGrid::default();
+        grid.build(&x, kernel.radius(), &Periodicity::none()).unwrap();
+        let (mut every, mut some) = (NeighbourList::default(), NeighbourList::default());
+        every.build(&grid, &x, &kernel);
+        some.build_where(&grid, &x, &kernel, |i| i % 2 == 0);
+        for i in (0..x.len()).step_by(2) {
+            assert_eq!(some.of(i), every.of(i), "particle {i}");
+        }
+        let read = std::panic::catch_unwind(|| some.of(1).len());
+        assert!(
+            read.is_err(),
+            "a particle whose pairs were not stored must not read as alone"
+        );
     }
 
     #[test]

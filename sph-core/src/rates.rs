@@ -8,9 +8,10 @@
 //! on any number of threads.
 
 use crate::continuity_delta::ContinuitySums;
+use crate::kernel::{Kernel, ScaledKernel};
 use crate::math::Vector;
 use crate::momentum::{MomentumSums, PressureForm, ViscousTerm};
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{CellGrid, NeighbourList, Pair, PairStream};
 use crate::particles::Particles;
 use crate::renormalisation::Renormalised;
 use crate::shifting_delta_plus::ShiftSums;
@@ -124,32 +125,66 @@ pub fn evaluate_rates<const D: usize>(
     }
     let run = Pass {
         particles,
-        neighbours,
         renormalised,
         constants,
     };
+    let list = neighbours;
     match (terms.momentum, terms.continuity, terms.shifting) {
-        (true, true, true) => run.with_shift::<true, true>(rates, shift),
-        (true, false, true) => run.with_shift::<true, false>(rates, shift),
-        (false, true, true) => run.with_shift::<false, true>(rates, shift),
-        (false, false, true) => run.with_shift::<false, false>(rates, shift),
-        (true, true, false) => run.without_shift::<true, true>(rates),
-        (true, false, false) => run.without_shift::<true, false>(rates),
-        (false, true, false) => run.without_shift::<false, true>(rates),
+        (true, true, true) => run.with_shift::<true, true>(list, rates, shift),
+        (true, false, true) => run.with_shift::<true, false>(list, rates, shift),
+        (false, true, true) => run.with_shift::<false, true>(list, rates, shift),
+        (false, false, true) => run.with_shift::<false, false>(list, rates, shift),
+        (true, true, false) => run.without_shift::<true, true>(list, rates),
+        (true, false, false) => run.without_shift::<true, false>(list, rates),
+        (false, true, false) => run.without_shift::<false, true>(list, rates),
         (false, false, false) => {}
     }
+}
+
+/// [`Terms::MOMENTUM`] for every integrated particle, its pairs formed on
+/// the fly by `stream` from `grid` (built on the current positions) instead
+/// of read from a stored list: the same sums in the same order, so the same
+/// rates bit for bit, without writing and reading back a list of every pair.
+pub fn evaluate_momentum_streamed<K: Kernel, const D: usize>(
+    particles: &Particles<D>,
+    grid: &CellGrid<D>,
+    kernel: &ScaledKernel<K, D>,
+    stream: &mut PairStream<D>,
+    constants: &RateConstants<D>,
+    rates: &mut Vec<Rates<D>>,
+) {
+    rates.clear();
+    rates.resize(particles.len(), Rates::default());
+    let run = Pass {
+        particles,
+        renormalised: &[],
+        constants,
+    };
+    let kind = &particles.kind;
+    stream.for_each(
+        grid,
+        &particles.position,
+        kernel,
+        rates,
+        |i| kind[i].is_integrated(),
+        |i, pairs, r| *r = run.particle::<true, false, false>(i, pairs).0,
+    );
 }
 
 /// The inputs of one pass, shared by its monomorphized variants.
 struct Pass<'a, const D: usize> {
     particles: &'a Particles<D>,
-    neighbours: &'a NeighbourList<D>,
     renormalised: &'a [Renormalised<D>],
     constants: &'a RateConstants<D>,
 }
 
 impl<const D: usize> Pass<'_, D> {
-    fn with_shift<const M: bool, const C: bool>(&self, rates: &mut [Rates<D>], shift: &mut [ShiftSums<D>]) {
+    fn with_shift<const M: bool, const C: bool>(
+        &self,
+        list: &NeighbourList<D>,
+        rates: &mut [Rates<D>],
+        shift: &mut [ShiftSums<D>],
+    ) {
         let kind = &self.particles.kind;
         rates
             .par_iter_mut()
@@ -157,26 +192,30 @@ impl<const D: usize> Pass<'_, D> {
             .enumerate()
             .for_each(|(i, (r, s))| {
                 if kind[i].is_shifted() {
-                    (*r, *s) = self.particle::<M, C, true>(i);
+                    (*r, *s) = self.particle::<M, C, true>(i, list.of(i));
                 } else if kind[i].is_integrated() {
-                    *r = self.particle::<M, C, false>(i).0;
+                    *r = self.particle::<M, C, false>(i, list.of(i)).0;
                 }
             });
     }
 
-    fn without_shift<const M: bool, const C: bool>(&self, rates: &mut [Rates<D>]) {
+    fn without_shift<const M: bool, const C: bool>(&self, list: &NeighbourList<D>, rates: &mut [Rates<D>]) {
         let kind = &self.particles.kind;
         rates.par_iter_mut().enumerate().for_each(|(i, r)| {
             if kind[i].is_integrated() {
-                *r = self.particle::<M, C, false>(i).0;
+                *r = self.particle::<M, C, false>(i, list.of(i)).0;
             }
         });
     }
 
-    /// One particle's sums over its neighbours: momentum if `M`, continuity
+    /// One particle's sums over its `pairs`: momentum if `M`, continuity
     /// if `C`, shifting if `S`.
     #[inline(always)]
-    fn particle<const M: bool, const C: bool, const S: bool>(&self, i: usize) -> (Rates<D>, ShiftSums<D>) {
+    fn particle<const M: bool, const C: bool, const S: bool>(
+        &self,
+        i: usize,
+        pairs: &[Pair<D>],
+    ) -> (Rates<D>, ShiftSums<D>) {
         let particles = self.particles;
         let c = self.constants;
         let (x_u, x_rho, x_p, x_m, x_kind) = (
@@ -196,7 +235,7 @@ impl<const D: usize> Pass<'_, D> {
         let mut continuity = ContinuitySums::new();
         let mut momentum = MomentumSums::<D>::new();
         let mut shift = ShiftSums::<D>::new();
-        for pair in self.neighbours.of(i) {
+        for pair in pairs {
             let j = pair.j as usize;
             let rho_j = x_rho[j];
             let v_j = x_m[j] / rho_j;

@@ -4,7 +4,12 @@
 //! One rate evaluation ([`Simulation::evaluate`]) is: equation of state →
 //! (optionally) sort by cell → pair list → `before_rates` hooks →
 //! renormalization → free-surface detection (only with a free surface) →
-//! rates and shifting sums. A step adds the integrator's kicks and drifts,
+//! rates and shifting sums. An evaluation of the momentum alone (the
+//! leapfrog's midpoint) reads each particle's pairs once, so it stores only
+//! those of the particles the integrator does not advance (what the walls
+//! read in `before_rates`) and forms the others' pairs on the fly in its one
+//! pass ([`PairStream`]): the same sums bit for bit, without writing and
+//! reading back a list of every pair. A step adds the integrator's kicks and drifts,
 //! then `after_drift` hooks → shifting with its Taylor correction →
 //! `after_shifting` hooks.
 
@@ -13,10 +18,10 @@ use crate::free_surface::{classify_free_surface, SurfaceClass};
 use crate::hooks::{Boundary, BoundaryError, HookContext, HookResult};
 use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
 use crate::math::Vector;
-use crate::neighbours::{CellGrid, GridError, NeighbourList, Periodicity};
+use crate::neighbours::{CellGrid, GridError, NeighbourList, PairStream, Periodicity};
 use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
-use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
+use crate::rates::{evaluate_momentum_streamed, evaluate_rates, RateConstants, Rates, Terms};
 
 use crate::checkpoint::{Checkpoint, RestoreError, CHECKPOINT_FORMAT};
 use crate::renormalisation::{renormalise, Renormalised};
@@ -175,6 +180,7 @@ pub struct Simulation<const D: usize> {
     dt: f64,
     grid: CellGrid<D>,
     neighbours: NeighbourList<D>,
+    stream: PairStream<D>,
     permutation: PermutationScratch<D>,
     renormalised: Vec<Renormalised<D>>,
     surface: Vec<SurfaceClass>,
@@ -243,6 +249,7 @@ impl<const D: usize> Simulation<D> {
             dt: 0.0,
             grid: CellGrid::default(),
             neighbours: NeighbourList::default(),
+            stream: PairStream::default(),
             permutation: PermutationScratch::default(),
             renormalised: Vec::new(),
             surface: Vec::new(),
@@ -535,10 +542,11 @@ impl<const D: usize> Simulation<D> {
     pub fn evaluate(&mut self, sort: bool, terms: Terms) -> Result<(), StepError> {
         self.apply_equation_of_state();
         self.call_hooks_keeping_count("before_neighbours", |b, p, ctx| b.before_neighbours(p, ctx))?;
+        let streamed = terms == Terms::MOMENTUM;
         match self.parameters.kernel {
-            KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort)?,
-            KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort)?,
-            KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort)?,
+            KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort, streamed)?,
+            KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort, streamed)?,
+            KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort, streamed)?,
         }
         self.reset_boundary_fields();
         let ctx = HookContext {
@@ -587,16 +595,36 @@ impl<const D: usize> Simulation<D> {
             }
         });
         let constants = self.rate_constants();
+        let h = self.parameters.smoothing_length();
         self.timers.time(Phase::Rates, || {
-            evaluate_rates(
-                &self.particles,
-                &self.neighbours,
-                &self.renormalised,
-                &constants,
-                terms,
-                &mut self.rates,
-                &mut self.shift_sums,
-            )
+            let (particles, grid, stream, rates) =
+                (&self.particles, &self.grid, &mut self.stream, &mut self.rates);
+            if !streamed {
+                evaluate_rates(
+                    particles,
+                    &self.neighbours,
+                    &self.renormalised,
+                    &constants,
+                    terms,
+                    rates,
+                    &mut self.shift_sums,
+                );
+                return;
+            }
+            match self.parameters.kernel {
+                KernelChoice::WendlandC2 => {
+                    let kernel = ScaledKernel::<WendlandC2, D>::new(h);
+                    evaluate_momentum_streamed(particles, grid, &kernel, stream, &constants, rates)
+                }
+                KernelChoice::QuinticSpline => {
+                    let kernel = ScaledKernel::<QuinticSpline, D>::new(h);
+                    evaluate_momentum_streamed(particles, grid, &kernel, stream, &constants, rates)
+                }
+                KernelChoice::CubicSpline => {
+                    let kernel = ScaledKernel::<CubicSpline, D>::new(h);
+                    evaluate_momentum_streamed(particles, grid, &kernel, stream, &constants, rates)
+                }
+            }
         });
         let (boundaries, particles, rates, timers) = (
             &mut self.boundaries,
@@ -616,7 +644,10 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    fn build_neighbours<K: Kernel>(&mut self, sort: bool) -> Result<(), StepError> {
+    /// The cell grid (particles sorted by cell if `sort`) and the pair list:
+    /// of every particle, or, for a `streamed` evaluation, only of those the
+    /// integrator does not advance.
+    fn build_neighbours<K: Kernel>(&mut self, sort: bool, streamed: bool) -> Result<(), StepError> {
         let kernel = ScaledKernel::<K, D>::new(self.parameters.smoothing_length());
         let step = self.step + 1;
         let (grid, particles, periodicity) = (&mut self.grid, &mut self.particles, &self.periodicity);
@@ -634,7 +665,12 @@ impl<const D: usize> Simulation<D> {
                 particles.permute(grid.order(), permutation);
                 grid.mark_sorted();
             }
-            neighbours.build(grid, &particles.position, &kernel);
+            if streamed {
+                let kind = &particles.kind;
+                neighbours.build_where(grid, &particles.position, &kernel, |i| !kind[i].is_integrated());
+            } else {
+                neighbours.build(grid, &particles.position, &kernel);
+            }
             Ok(())
         })
     }

@@ -1,5 +1,5 @@
 //! Scene files: the repository's scenes parse and build into the runs they
-//! describe, and every bad input of the issue gets an error that names the
+//! describe, and every bad input gets an error that names the
 //! field, the value and what is allowed, before anything runs.
 
 use approx::assert_relative_eq;

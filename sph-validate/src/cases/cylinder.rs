@@ -53,11 +53,11 @@
 //! the run's `force_wall_2.csv`) over the four periods
 //! tU/D ∈ [35.9, 54.9]: mean C_D 1.531, C_L amplitude 0.864, St 0.210,
 //! against the grid's 1.493, 0.793, 0.209 (+2.5 %, +8.9 %, +0.5 %: within
-//! the issue's paper-level 5 %, 10 %, 5 %, at half the paper's resolution);
+//! the paper-level tolerances 5 %, 10 %, 5 %, at half the paper's resolution);
 //! the fluid mass changed by +0.15 % (47 668 → 47 739 particles). It costs
 //! about an hour on 2 cores, four times the quick level's budget for every
-//! case, so the case stays a candidate: the quick level needs the speed of
-//! the performance issue or a shorter protocol.
+//! case, so the case stays a candidate: the quick level needs a faster
+//! solver or a shorter protocol.
 //!
 //! The other reading of the paper's "Quintic" kernel, Wendland C2 at
 //! h = 1.5Δx (R = 3Δx, about 28 neighbours against the spline's 64), would
@@ -118,7 +118,7 @@ const QUICK: Settings = Settings {
     strouhal: 0.1,
 };
 
-/// The issue's tolerances at the paper's resolution.
+/// The paper-level tolerances, at the paper's resolution.
 const PAPER: Settings = Settings {
     across: 40,
     end: 60.0,

@@ -64,7 +64,7 @@ struct Tolerances {
 }
 
 /// The paper's resolution, 32 across (Δx = H/32, its H/31.25 rounded to
-/// whole rows), with the issue's tolerances: MSEP ≤ 0.15 % at x = H, every
+/// whole rows), with the paper-level tolerances: MSEP ≤ 0.15 % at x = H, every
 /// profile within 5 % of u(H).
 const THE_PAPERS: Tolerances = Tolerances {
     across: 32,
@@ -73,7 +73,7 @@ const THE_PAPERS: Tolerances = Tolerances {
 };
 
 /// The largest relative change of the fluid count and mass over the run:
-/// 1 %, the bookkeeping of the open-boundary issue (the level sinks by less
+/// 1 %, the open boundaries' bookkeeping (the level sinks by less
 /// than 0.2 % of H with the walls keeping their volume).
 const COUNT_TOLERANCE: f64 = 0.01;
 
@@ -96,7 +96,7 @@ const COUNT_TOLERANCE: f64 = 0.01;
 /// 0.51 / 1.12 / 1.63 %, count within 0.39 %; with u only and the outflow
 /// holding the non-reflecting level of Re = 100, max MSEP 0.09 %, profiles
 /// 0.49 / 0.70 / 0.64 %, count within 0.39 %: no better, so the outflow here
-/// stays evolved. Both levels keep the issue's 0.15 % (the paper reports
+/// stays evolved. Both levels keep the 0.15 % tolerance (the paper reports
 /// about 0.1 %).
 pub static RE10: OpenChannel = OpenChannel {
     name: "open-channel-re10",
@@ -109,7 +109,7 @@ pub static RE10: OpenChannel = OpenChannel {
 };
 
 /// Re = 100. Both levels run the paper's resolution, 32 across, to
-/// t√(g/H) = 100 (3008 particles, 16 000 steps), with the issue's
+/// t√(g/H) = 100 (3008 particles, 16 000 steps), with the paper-level
 /// tolerances, as Re = 10 does (whose coarser resolutions fail).
 ///
 /// Decision (the scene's ends): u imposed at the inflow, its pressure

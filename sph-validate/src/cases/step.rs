@@ -36,7 +36,7 @@
 //! the profiles' mean 7.2 → 3.1 %, order 2.1; the flux excess 11 → 4.1 %,
 //! whose second-order limit is 0.986 of the case's flux, Re ≈ 99): at the
 //! paper's h1/25 that order gives about 2.4 % for x_r/S and 1.3 % for the
-//! profiles, inside the 5 %. Its quick tolerances are the S/10
+//! profiles, inside the paper-level 5 %. Its quick tolerances are the S/10
 //! errors with a margin of about a fifth (below, `RE100_QUICK`).
 //!
 //! But the paper level is not steady by t = 3000 (`sph-validate run` on the
@@ -125,7 +125,7 @@ struct Settings {
     mass: f64,
 }
 
-/// The tolerances at the paper level: x_r/S within 5 % of the grid
+/// The tolerances at the paper level: x_r/S within 5 % of the grid
 /// solution, every profile within 5 % of its maximum, mass error ≤ 2 %.
 const PAPER: Settings = Settings {
     spacing: None,
@@ -141,7 +141,7 @@ const QUICK_SPACING: f64 = STEP / 10.0;
 /// profiles 6.3–8.2 % off) with a margin of about a fifth, x_r/S within
 /// 16 % and the profiles within 10 %: at S/10 the flow is steady from
 /// t ≈ 1250 and these errors fall at about second order to S/15; the finer
-/// runs still move at t = 3000 (module doc). The mass error the 2 %
+/// runs still move at t = 3000 (module doc). The mass error the paper level's 2 %
 /// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25).
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
