@@ -683,6 +683,17 @@ impl<const D: usize> Block<D> {
     }
 }
 
+/// Where a streamed pass forms its pairs: the cell grid built on the current
+/// positions, the kernel, and the stream's reusable buffers.
+pub struct FormedPairs<'a, K: Kernel, const D: usize> {
+    /// The grid, on the positions of the evaluation.
+    pub grid: &'a CellGrid<D>,
+    /// The kernel of the evaluation.
+    pub kernel: &'a ScaledKernel<K, D>,
+    /// The buffers the pairs are formed in.
+    pub stream: &'a mut PairStream<D>,
+}
+
 /// The pairs of each particle formed when it is visited and never stored:
 /// for a pass that reads each particle's pairs once, so that they are read
 /// back from the first-level cache instead of a list in memory (40 bytes a
@@ -710,19 +721,47 @@ impl<const D: usize> PairStream<D> {
         wanted: impl Fn(usize) -> bool + Sync,
         visit: impl Fn(usize, &[Pair<D>], &mut T) + Sync,
     ) {
-        assert_eq!(out.len(), positions.len(), "one output per particle");
+        let mut nothing = vec![(); out.len()];
+        self.for_each_into_two(
+            grid,
+            positions,
+            kernel,
+            out,
+            &mut nothing,
+            wanted,
+            |i, pairs, a, _| visit(i, pairs, a),
+        );
+    }
+
+    /// As [`PairStream::for_each`], with two outputs per particle:
+    /// `visit(i, pairs of i, &mut first[i], &mut second[i])`.
+    #[allow(clippy::too_many_arguments)]
+    pub fn for_each_into_two<K: Kernel, A: Send, B: Send>(
+        &mut self,
+        grid: &CellGrid<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        first: &mut [A],
+        second: &mut [B],
+        wanted: impl Fn(usize) -> bool + Sync,
+        visit: impl Fn(usize, &[Pair<D>], &mut A, &mut B) + Sync,
+    ) {
+        assert_eq!(first.len(), positions.len(), "one output per particle");
+        assert_eq!(second.len(), positions.len(), "one output per particle");
         self.tasks
-            .resize_with(out.len().div_ceil(BLOCK), Default::default);
-        out.par_chunks_mut(BLOCK)
+            .resize_with(positions.len().div_ceil(BLOCK), Default::default);
+        first
+            .par_chunks_mut(BLOCK)
+            .zip(second.par_chunks_mut(BLOCK))
             .zip(self.tasks.par_iter_mut())
             .enumerate()
-            .for_each(|(b, (chunk, (former, pairs)))| {
-                for (k, entry) in chunk.iter_mut().enumerate() {
+            .for_each(|(b, ((a_chunk, b_chunk), (former, pairs)))| {
+                for (k, (a, s)) in a_chunk.iter_mut().zip(b_chunk.iter_mut()).enumerate() {
                     let i = b * BLOCK + k;
                     if wanted(i) {
                         pairs.clear();
                         former.append(grid, positions, kernel, i, pairs);
-                        visit(i, pairs, entry);
+                        visit(i, pairs, a, s);
                     }
                 }
             });

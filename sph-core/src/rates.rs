@@ -8,10 +8,10 @@
 //! on any number of threads.
 
 use crate::continuity_delta::ContinuitySums;
-use crate::kernel::{Kernel, ScaledKernel};
+use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::momentum::{MomentumSums, PressureForm, ViscousTerm};
-use crate::neighbours::{CellGrid, NeighbourList, Pair, PairStream};
+use crate::neighbours::{FormedPairs, NeighbourList, Pair};
 use crate::particles::Particles;
 use crate::renormalisation::Renormalised;
 use crate::shifting_delta_plus::ShiftSums;
@@ -141,34 +141,58 @@ pub fn evaluate_rates<const D: usize>(
     }
 }
 
-/// [`Terms::MOMENTUM`] for every integrated particle, its pairs formed on
-/// the fly by `stream` from `grid` (built on the current positions) instead
-/// of read from a stored list: the same sums in the same order, so the same
-/// rates bit for bit, without writing and reading back a list of every pair.
-pub fn evaluate_momentum_streamed<K: Kernel, const D: usize>(
+/// As [`evaluate_rates`], each integrated particle's pairs formed on the fly
+/// ([`crate::neighbours::PairStream`]) instead of read from a stored list: the same sums in the
+/// same order, so the same rates bit for bit, without writing and reading
+/// back a list of every pair.
+pub fn evaluate_rates_streamed<K: Kernel, const D: usize>(
     particles: &Particles<D>,
-    grid: &CellGrid<D>,
-    kernel: &ScaledKernel<K, D>,
-    stream: &mut PairStream<D>,
+    pairs: FormedPairs<'_, K, D>,
+    renormalised: &[Renormalised<D>],
     constants: &RateConstants<D>,
+    terms: Terms,
     rates: &mut Vec<Rates<D>>,
+    shift: &mut Vec<ShiftSums<D>>,
 ) {
+    let n = particles.len();
     rates.clear();
-    rates.resize(particles.len(), Rates::default());
+    rates.resize(n, Rates::default());
+    shift.clear();
+    if terms.shifting {
+        shift.resize(n, ShiftSums::new());
+    }
     let run = Pass {
         particles,
-        renormalised: &[],
+        renormalised,
         constants,
     };
-    let kind = &particles.kind;
-    stream.for_each(
-        grid,
-        &particles.position,
-        kernel,
-        rates,
-        |i| kind[i].is_integrated(),
-        |i, pairs, r| *r = run.particle::<true, false, false>(i, pairs).0,
-    );
+    match (terms.momentum, terms.continuity, terms.shifting) {
+        (true, true, true) => run.streamed::<K, true, true, true>(pairs, rates, shift),
+        (true, false, true) => run.streamed::<K, true, false, true>(pairs, rates, shift),
+        (false, true, true) => run.streamed::<K, false, true, true>(pairs, rates, shift),
+        (false, false, true) => run.streamed::<K, false, false, true>(pairs, rates, shift),
+        (true, true, false) => run.streamed::<K, true, true, false>(pairs, rates, &mut vec![(); n]),
+        (true, false, false) => run.streamed::<K, true, false, false>(pairs, rates, &mut vec![(); n]),
+        (false, true, false) => run.streamed::<K, false, true, false>(pairs, rates, &mut vec![(); n]),
+        (false, false, false) => {}
+    }
+}
+
+/// Where a pass puts a particle's shifting sums: the sums, or nowhere.
+trait ShiftSink<const D: usize>: Send {
+    fn put(&mut self, sums: ShiftSums<D>);
+}
+
+impl<const D: usize> ShiftSink<D> for ShiftSums<D> {
+    #[inline(always)]
+    fn put(&mut self, sums: ShiftSums<D>) {
+        *self = sums;
+    }
+}
+
+impl<const D: usize> ShiftSink<D> for () {
+    #[inline(always)]
+    fn put(&mut self, _: ShiftSums<D>) {}
 }
 
 /// The inputs of one pass, shared by its monomorphized variants.
@@ -197,6 +221,34 @@ impl<const D: usize> Pass<'_, D> {
                     *r = self.particle::<M, C, false>(i, list.of(i)).0;
                 }
             });
+    }
+
+    /// The pass with its pairs formed on the fly; the shifting sums of
+    /// shifted particles go to `shift` when `S`.
+    fn streamed<K: Kernel, const M: bool, const C: bool, const S: bool>(
+        &self,
+        pairs: FormedPairs<'_, K, D>,
+        rates: &mut [Rates<D>],
+        shift: &mut [impl ShiftSink<D>],
+    ) {
+        let kind = &self.particles.kind;
+        pairs.stream.for_each_into_two(
+            pairs.grid,
+            &self.particles.position,
+            pairs.kernel,
+            rates,
+            shift,
+            |i| kind[i].is_integrated(),
+            |i, pairs, r, s| {
+                if S && kind[i].is_shifted() {
+                    let (rates, sums) = self.particle::<M, C, true>(i, pairs);
+                    *r = rates;
+                    s.put(sums);
+                } else {
+                    *r = self.particle::<M, C, false>(i, pairs).0;
+                }
+            },
+        );
     }
 
     fn without_shift<const M: bool, const C: bool>(&self, list: &NeighbourList<D>, rates: &mut [Rates<D>]) {

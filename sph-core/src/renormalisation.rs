@@ -10,8 +10,9 @@
 //! convention (a ⊗ b)_mn = a_m b_n, and only M_i⁻¹ as defined here makes the
 //! gradient exact — see the test.)
 
+use crate::kernel::Kernel;
 use crate::math::{inverse, smallest_symmetric_eigenvalue, Matrix, Vector};
-use crate::neighbours::NeighbourList;
+use crate::neighbours::{FormedPairs, NeighbourList, Pair};
 use crate::particles::Particles;
 use rayon::prelude::*;
 
@@ -54,40 +55,74 @@ pub fn renormalise<const D: usize>(
 ) -> usize {
     out.clear();
     out.resize(particles.len(), Renormalised::default());
-    let (mass, density, kind) = (&particles.mass, &particles.density, &particles.kind);
+    let kind = &particles.kind;
     out.par_iter_mut().enumerate().for_each(|(i, o)| {
-        if !kind[i].is_integrated() {
-            return;
+        if kind[i].is_integrated() {
+            *o = renormalised(particles, i, neighbours.of(i), min_determinant);
         }
-        let mut m = Matrix::<D>::zeros();
-        let mut raw_density_gradient = Vector::<D>::zeros();
-        let mut kernel_gradient_sum = Vector::<D>::zeros();
-        for p in neighbours.of(i) {
-            let j = p.j as usize;
-            let v_j = mass[j] / density[j];
-            let g = p.grad_w() * v_j;
-            // r_ji = −r_ij.
-            m -= g * p.r_ij.transpose();
-            raw_density_gradient += g * (density[j] - density[i]);
-            kernel_gradient_sum += g;
-        }
-        let l = inverse(&m, min_determinant);
-        let matrix = l.unwrap_or_else(Matrix::identity);
-        let outward = -(matrix * kernel_gradient_sum);
-        let norm = outward.norm();
-        *o = Renormalised {
-            matrix,
-            fell_back: l.is_none(),
-            density_gradient: matrix * raw_density_gradient,
-            surface_indicator: smallest_symmetric_eigenvalue(&m),
-            normal: if norm > 0.0 {
-                outward / norm
-            } else {
-                Vector::zeros()
-            },
-        };
     });
     out.iter().filter(|o| o.fell_back).count()
+}
+
+/// As [`renormalise`], each particle's pairs formed on the fly
+/// ([`crate::neighbours::PairStream`]): the same sums in the same order, so
+/// the same values bit for bit.
+pub fn renormalise_streamed<K: Kernel, const D: usize>(
+    particles: &Particles<D>,
+    pairs: FormedPairs<'_, K, D>,
+    min_determinant: f64,
+    out: &mut Vec<Renormalised<D>>,
+) -> usize {
+    out.clear();
+    out.resize(particles.len(), Renormalised::default());
+    let kind = &particles.kind;
+    pairs.stream.for_each(
+        pairs.grid,
+        &particles.position,
+        pairs.kernel,
+        out,
+        |i| kind[i].is_integrated(),
+        |i, pairs, o| *o = renormalised(particles, i, pairs, min_determinant),
+    );
+    out.iter().filter(|o| o.fell_back).count()
+}
+
+/// [`Renormalised`] of particle i from its `pairs`.
+#[inline(always)]
+fn renormalised<const D: usize>(
+    particles: &Particles<D>,
+    i: usize,
+    pairs: &[Pair<D>],
+    min_determinant: f64,
+) -> Renormalised<D> {
+    let (mass, density) = (&particles.mass, &particles.density);
+    let mut m = Matrix::<D>::zeros();
+    let mut raw_density_gradient = Vector::<D>::zeros();
+    let mut kernel_gradient_sum = Vector::<D>::zeros();
+    for p in pairs {
+        let j = p.j as usize;
+        let v_j = mass[j] / density[j];
+        let g = p.grad_w() * v_j;
+        // r_ji = −r_ij.
+        m -= g * p.r_ij.transpose();
+        raw_density_gradient += g * (density[j] - density[i]);
+        kernel_gradient_sum += g;
+    }
+    let l = inverse(&m, min_determinant);
+    let matrix = l.unwrap_or_else(Matrix::identity);
+    let outward = -(matrix * kernel_gradient_sum);
+    let norm = outward.norm();
+    Renormalised {
+        matrix,
+        fell_back: l.is_none(),
+        density_gradient: matrix * raw_density_gradient,
+        surface_indicator: smallest_symmetric_eigenvalue(&m),
+        normal: if norm > 0.0 {
+            outward / norm
+        } else {
+            Vector::zeros()
+        },
+    }
 }
 
 #[cfg(test)]

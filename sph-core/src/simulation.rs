@@ -4,12 +4,12 @@
 //! One rate evaluation ([`Simulation::evaluate`]) is: equation of state →
 //! (optionally) sort by cell → pair list → `before_rates` hooks →
 //! renormalization → free-surface detection (only with a free surface) →
-//! rates and shifting sums. An evaluation of the momentum alone (the
-//! leapfrog's midpoint) reads each particle's pairs once, so it stores only
-//! those of the particles the integrator does not advance (what the walls
-//! read in `before_rates`) and forms the others' pairs on the fly in its one
-//! pass ([`PairStream`]): the same sums bit for bit, without writing and
-//! reading back a list of every pair. A step adds the integrator's kicks and drifts,
+//! rates and shifting sums. Without a free surface the list stores only the
+//! pairs of the particles the integrator does not advance (what the walls
+//! read in `before_rates`), and each pass forms the others' pairs on the
+//! fly ([`PairStream`]): the same sums bit for bit, without writing and
+//! reading back a list of every pair (measured: forming the pairs twice
+//! costs less than storing them once and reading them twice). A step adds the integrator's kicks and drifts,
 //! then `after_drift` hooks → shifting with its Taylor correction →
 //! `after_shifting` hooks.
 
@@ -18,13 +18,13 @@ use crate::free_surface::{classify_free_surface, SurfaceClass};
 use crate::hooks::{Boundary, BoundaryError, HookContext, HookResult};
 use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
 use crate::math::Vector;
-use crate::neighbours::{CellGrid, GridError, NeighbourList, PairStream, Periodicity};
+use crate::neighbours::{CellGrid, FormedPairs, GridError, NeighbourList, PairStream, Periodicity};
 use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
-use crate::rates::{evaluate_momentum_streamed, evaluate_rates, RateConstants, Rates, Terms};
+use crate::rates::{evaluate_rates, evaluate_rates_streamed, RateConstants, Rates, Terms};
 
 use crate::checkpoint::{Checkpoint, RestoreError, CHECKPOINT_FORMAT};
-use crate::renormalisation::{renormalise, Renormalised};
+use crate::renormalisation::{renormalise, renormalise_streamed, Renormalised};
 use crate::shifting_delta_plus::{shift_displacement, taylor_correction, ShiftSums};
 use crate::timers::{Phase, PhaseTimers};
 use rayon::prelude::*;
@@ -540,14 +540,25 @@ impl<const D: usize> Simulation<D> {
     /// One rate evaluation of `terms` at the current state (module doc).
     /// `sort` re-sorts the particles by cell first.
     pub fn evaluate(&mut self, sort: bool, terms: Terms) -> Result<(), StepError> {
+        match self.parameters.kernel {
+            KernelChoice::WendlandC2 => self.evaluate_with::<WendlandC2>(sort, terms),
+            KernelChoice::QuinticSpline => self.evaluate_with::<QuinticSpline>(sort, terms),
+            KernelChoice::CubicSpline => self.evaluate_with::<CubicSpline>(sort, terms),
+        }
+    }
+
+    /// [`Simulation::evaluate`] with the kernel `K`.
+    ///
+    /// Without a free surface the integrated particles' pairs are formed on
+    /// the fly in each pass ([`PairStream`]) and only the walls' and images'
+    /// are stored (for the boundaries' `before_rates`); the free-surface
+    /// detection reads its neighbours' classes and needs every list stored.
+    fn evaluate_with<K: Kernel>(&mut self, sort: bool, terms: Terms) -> Result<(), StepError> {
+        let kernel = ScaledKernel::<K, D>::new(self.parameters.smoothing_length());
+        let streamed = self.parameters.free_surface.is_none();
         self.apply_equation_of_state();
         self.call_hooks_keeping_count("before_neighbours", |b, p, ctx| b.before_neighbours(p, ctx))?;
-        let streamed = terms == Terms::MOMENTUM;
-        match self.parameters.kernel {
-            KernelChoice::WendlandC2 => self.build_neighbours::<WendlandC2>(sort, streamed)?,
-            KernelChoice::QuinticSpline => self.build_neighbours::<QuinticSpline>(sort, streamed)?,
-            KernelChoice::CubicSpline => self.build_neighbours::<CubicSpline>(sort, streamed)?,
-        }
+        self.build_neighbours(&kernel, sort, streamed)?;
         self.reset_boundary_fields();
         let ctx = HookContext {
             time: self.time,
@@ -572,19 +583,33 @@ impl<const D: usize> Simulation<D> {
             shifting: terms.shifting && self.parameters.shifting.enabled,
             ..terms
         };
+        let (particles, grid, min_determinant) = (
+            &self.particles,
+            &self.grid,
+            self.parameters.min_renormalisation_determinant,
+        );
         self.timers.time(Phase::Renormalisation, || {
             if !terms.need_renormalisation() {
                 return;
             }
-            self.renormalisation_fallbacks = renormalise(
-                &self.particles,
-                &self.neighbours,
-                self.parameters.min_renormalisation_determinant,
-                &mut self.renormalised,
-            );
+            self.renormalisation_fallbacks = if streamed {
+                let pairs = FormedPairs {
+                    grid,
+                    kernel: &kernel,
+                    stream: &mut self.stream,
+                };
+                renormalise_streamed(particles, pairs, min_determinant, &mut self.renormalised)
+            } else {
+                renormalise(
+                    particles,
+                    &self.neighbours,
+                    min_determinant,
+                    &mut self.renormalised,
+                )
+            };
             match self.parameters.free_surface {
                 Some(thresholds) => classify_free_surface(
-                    &self.particles,
+                    particles,
                     &self.neighbours,
                     &self.renormalised,
                     thresholds,
@@ -595,35 +620,18 @@ impl<const D: usize> Simulation<D> {
             }
         });
         let constants = self.rate_constants();
-        let h = self.parameters.smoothing_length();
         self.timers.time(Phase::Rates, || {
-            let (particles, grid, stream, rates) =
-                (&self.particles, &self.grid, &mut self.stream, &mut self.rates);
-            if !streamed {
-                evaluate_rates(
-                    particles,
-                    &self.neighbours,
-                    &self.renormalised,
-                    &constants,
-                    terms,
-                    rates,
-                    &mut self.shift_sums,
-                );
-                return;
-            }
-            match self.parameters.kernel {
-                KernelChoice::WendlandC2 => {
-                    let kernel = ScaledKernel::<WendlandC2, D>::new(h);
-                    evaluate_momentum_streamed(particles, grid, &kernel, stream, &constants, rates)
-                }
-                KernelChoice::QuinticSpline => {
-                    let kernel = ScaledKernel::<QuinticSpline, D>::new(h);
-                    evaluate_momentum_streamed(particles, grid, &kernel, stream, &constants, rates)
-                }
-                KernelChoice::CubicSpline => {
-                    let kernel = ScaledKernel::<CubicSpline, D>::new(h);
-                    evaluate_momentum_streamed(particles, grid, &kernel, stream, &constants, rates)
-                }
+            let (renormalised, rates, shift) = (&self.renormalised, &mut self.rates, &mut self.shift_sums);
+            if streamed {
+                let pairs = FormedPairs {
+                    grid,
+                    kernel: &kernel,
+                    stream: &mut self.stream,
+                };
+                evaluate_rates_streamed(particles, pairs, renormalised, &constants, terms, rates, shift);
+            } else {
+                let list = &self.neighbours;
+                evaluate_rates(particles, list, renormalised, &constants, terms, rates, shift);
             }
         });
         let (boundaries, particles, rates, timers) = (
@@ -645,10 +653,14 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The cell grid (particles sorted by cell if `sort`) and the pair list:
-    /// of every particle, or, for a `streamed` evaluation, only of those the
-    /// integrator does not advance.
-    fn build_neighbours<K: Kernel>(&mut self, sort: bool, streamed: bool) -> Result<(), StepError> {
-        let kernel = ScaledKernel::<K, D>::new(self.parameters.smoothing_length());
+    /// of every particle, or, when the passes are `streamed`, only of those
+    /// the integrator does not advance.
+    fn build_neighbours<K: Kernel>(
+        &mut self,
+        kernel: &ScaledKernel<K, D>,
+        sort: bool,
+        streamed: bool,
+    ) -> Result<(), StepError> {
         let step = self.step + 1;
         let (grid, particles, periodicity) = (&mut self.grid, &mut self.particles, &self.periodicity);
         let (neighbours, permutation) = (&mut self.neighbours, &mut self.permutation);
@@ -667,9 +679,9 @@ impl<const D: usize> Simulation<D> {
             }
             if streamed {
                 let kind = &particles.kind;
-                neighbours.build_where(grid, &particles.position, &kernel, |i| !kind[i].is_integrated());
+                neighbours.build_where(grid, &particles.position, kernel, |i| !kind[i].is_integrated());
             } else {
-                neighbours.build(grid, &particles.position, &kernel);
+                neighbours.build(grid, &particles.position, kernel);
             }
             Ok(())
         })

@@ -6,13 +6,14 @@ use std::time::{Duration, Instant};
 /// The phases of a step that are timed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
-    /// Cell grid, sort by cell and pair list (at a momentum-only
-    /// evaluation, the list of the particles not integrated only).
+    /// Cell grid, sort by cell and pair list (without a free surface, the
+    /// list of the particles not integrated only).
     Neighbours,
-    /// Renormalization matrices, density gradient, free-surface detection.
+    /// Renormalization matrices, density gradient, free-surface detection
+    /// (with the forming of the pairs the pass streams).
     Renormalisation,
     /// Continuity and momentum (and the shifting sums fused into that
-    /// pass), with the forming of the pairs a momentum-only pass streams.
+    /// pass), with the forming of the pairs the pass streams.
     Rates,
     /// Applying the shift and its Taylor correction.
     Shifting,
