@@ -18,7 +18,8 @@
 //!   backflow leaving upstream);
 //! - a fluid particle that entered the buffer (0 < s ≤ R) becomes a buffer
 //!   particle (the paper's outflow; at an inflow, the backflow of a reversed
-//!   flow, the limitation stated in the paper's conclusion);
+//!   flow, the limitation stated in the paper's conclusion), a guided
+//!   buffer's on its nearest track;
 //! - a buffer particle within Δx/4 of another one nearer the threshold is
 //!   deleted (the spawns' clearance, kept across the buffer).
 //!
@@ -1051,6 +1052,41 @@ impl<const D: usize> OpenBoundary<D> {
         doomed
     }
 
+    /// Moves the fluid particle at slot `i`, entering a guided buffer, across
+    /// n onto the nearest track of the buffer's particles (the line along n
+    /// through the one nearest across n), keeping its place along n, and
+    /// keeps only its velocity along n (the buffer's guide, applied now so
+    /// that the next drift does not carry it off the track).
+    ///
+    /// Decision: a guided buffer keeps the tracks it started with. Its
+    /// particles move along n only and each spawn copies the place across n
+    /// of the one that crossed, so a fluid particle taken in where it stood
+    /// would start a track of its own that never goes away. At the step's
+    /// inflow at Re 389 (Δx = S/10) the 37 taken in by t = 650, near the top
+    /// wall where the flow is slow, had left tracks 0.015 apart and one 0.31Δx
+    /// below the wall (the start's top track is Δx/2 below it); the fluid
+    /// that track fed entered the wall 3Δx downstream of the threshold at
+    /// t = 652.9, and at Δx = S/20 the same happened at t = 315.9. The move is
+    /// at most half the tracks' spacing; the clearance rule then removes a
+    /// particle that lands within Δx/4 of another (its mass counted).
+    fn onto_nearest_track(&self, particles: &mut Particles<D>, i: usize) {
+        let n = self.threshold.normal;
+        let x = particles.position[i];
+        let transverse = |k: usize| {
+            let d = x - particles.position[k];
+            d - n * n.dot(&d)
+        };
+        let nearest = (0..particles.len())
+            .filter(|&k| self.owns(particles, k))
+            .map(transverse)
+            .min_by(|a, b| a.norm_squared().total_cmp(&b.norm_squared()));
+        if let Some(offset) = nearest {
+            particles.position[i] -= offset;
+        }
+        let u = particles.velocity[i];
+        particles.velocity[i] = n * n.dot(&u);
+    }
+
     /// The particle that the track of `fresh` (a spawn) still lacks: where
     /// the buffer's particles within Δx/2 of the line along n through it,
     /// `fresh` included, number fewer than R/Δx, a second new particle with
@@ -1305,6 +1341,9 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                     far.push(i);
                 }
             } else if particles.kind[i] == ParticleKind::Fluid && self.contains(&x) {
+                if self.guides() {
+                    self.onto_nearest_track(particles, i);
+                }
                 particles.kind[i] = self.role.kind();
                 particles.group[i] = self.group;
                 self.freeze(particles, i);

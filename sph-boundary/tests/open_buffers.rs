@@ -4,7 +4,7 @@
 //! its track, where that track is short); of two closer than Δx/4 the one
 //! nearer the threshold stays; one past the far end is deleted exactly once,
 //! when an image takes its place; a fluid particle that enters a buffer
-//! joins it; prescribed quantities hold against the rates; a developed
+//! joins it (a guided one on its nearest track); prescribed quantities hold against the rates; a developed
 //! outflow takes the fluid's profile beside it; an inflow holding its flux
 //! keeps the start's mean u·n; every buffer
 //! particle has one image R beyond it; a free-surface level sets the
@@ -326,6 +326,40 @@ fn backflow_turns_fluid_into_inflow_and_deletes_what_leaves_upstream() {
     let totals = inlet.totals();
     assert_eq!((totals.from_fluid, totals.deleted), (1, 1));
     assert_eq!(totals.net_mass_into_fluid(), -10.0);
+}
+
+/// Where a fluid particle entering an inflow whose tracks are y = 0.25 and
+/// 0.35 ends up, and as what.
+fn taken_in(mut inlet: OpenBoundary<2>) -> (Vector<2>, Vector<2>, ParticleKind) {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    particles.push(particle(-0.2, 0.25, ParticleKind::Inflow, 1));
+    particles.push(particle(-0.3, 0.35, ParticleKind::Inflow, 1));
+    let entering = particles.push(particle(-0.01, 0.32, ParticleKind::Fluid, 0));
+    inlet.after_shifting(&mut particles, &ctx).unwrap();
+    let slot = particles.id.iter().position(|&id| id == entering).unwrap();
+    (
+        particles.position[slot],
+        particles.velocity[slot],
+        particles.kind[slot],
+    )
+}
+
+#[test]
+fn fluid_entering_a_guided_buffer_moves_onto_its_nearest_track_and_along_n() {
+    let (x, u, kind) = taken_in(inflow().guided());
+    assert_eq!(kind, ParticleKind::Inflow);
+    assert!((x - Vector::<2>::new(-0.01, 0.35)).norm() < 1e-15, "at {x}");
+    assert_eq!(u, Vector::<2>::new(0.7, 0.0), "moving along n only");
+    let (x, u, kind) = taken_in(inflow());
+    assert_eq!(kind, ParticleKind::Inflow);
+    assert_eq!(
+        x,
+        Vector::<2>::new(-0.01, 0.32),
+        "a free buffer takes it where it is"
+    );
+    assert_eq!(u, Vector::<2>::new(0.7, -0.1));
 }
 
 #[test]

@@ -50,13 +50,32 @@
 //! (x_r/S 2.30–2.66), so the quick level's numbers are those of a steady
 //! state, and the S/15 row may be a phase of the same slow swing: the
 //! convergence above is two points of a flow whose finest run still moves.
+//! Run on from its t = 3000 checkpoint (one thread) the paper level does not
+//! settle: the Reynolds number of its flux falls on, 90.3, 89.4, 86.9, 83.5,
+//! 78.9 and 71.3 at t = 3250, 3500, … 4500, while its fluid grows from
+//! 26 005 to 26 668 particles (+2.5 %; mass +3.3 %). They pile up towards the
+//! outflow: at t = 4500 their number per lattice cell is 1.01 over
+//! x = 0–20, 1.05 over 60–80 and 1.09 over 80–95 (1.00, 1.03 and 1.04 at
+//! t = 3000), their continuity density within 0.2 % of ρ0, and their speed
+//! falls along the channel as their number rises (mean u 0.052 → 0.046).
+//! The packing of the particles and their density drift apart, and the
+//! outflow (its buffer steady at 259–266 particles) passes fewer of them
+//! than the inflow feeds; S/10 shows none of it to t = 3000 (mass error
+//! 0.11 %). Not yet traced.
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
 //! paper's h1/32: a candidate (`registry::candidate_cases`), not in the
 //! gate. At S/20 (one thread beside another run) it stopped at t = 315.87
 //! (step 8595), a fluid particle 0.063 inside the top wall at x = −25.22,
-//! 0.78 past the inflow's threshold. Its flow is not steady at t = 600:
+//! 0.78 past the inflow's threshold, and S/10 run on stopped the same way at
+//! t = 652.9 (1.5 past it): fluid taken into the guided inflow had started
+//! tracks of its own, one 0.31Δx below the top wall, whose particles crossed
+//! into the fluid there and drifted into the wall. With the fluid taken in
+//! put on the buffer's nearest track (`OpenBoundary` module doc), S/10 runs
+//! to t = 900 (110 particles taken in; its x_r/S every 100 from t = 300 is
+//! 5.19, 5.99, 5.61, 6.14, 6.60, 4.77, 3.77 — unsteady). Its flow is not
+//! steady at t = 600:
 //! near-wall samples of the S/10 run every 100 from t = 200 give x_r/S
 //! between 5.1 and 6.3, and a recirculation on the top wall over
 //! x/S ≈ 5.5–10 that the grid solution does not have. Two diagnostics at
