@@ -15,10 +15,13 @@
 //!
 //! The pair list is rebuilt at every rate evaluation; each pair stores
 //! r_ij = r_i − r_j, W_ij and ∇_i W_ij, so that the passes of an evaluation
-//! (renormalization, rates, shifting, boundaries) share one kernel evaluation.
-//! A pass that is the only reader of most particles' pairs forms them on the
-//! fly instead ([`PairStream`]), in the same order, and the list then holds
-//! only the particles others read ([`NeighbourList::build_where`]).
+//! (renormalization, rates, shifting, boundaries) can share one kernel
+//! evaluation. A pass may instead form its pairs on the fly
+//! ([`PairStream`]), in the same order, and the list then holds only the
+//! particles others read ([`NeighbourList::build_where`]): at 64 pairs a
+//! particle, forming them in each of two passes costs less than writing 40
+//! bytes a pair to memory once and reading them back twice (the timings
+//! are in the README).
 
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::math::Vector;
@@ -721,6 +724,7 @@ impl<const D: usize> PairStream<D> {
         wanted: impl Fn(usize) -> bool + Sync,
         visit: impl Fn(usize, &[Pair<D>], &mut T) + Sync,
     ) {
+        // A vector of () holds no memory.
         let mut nothing = vec![(); out.len()];
         self.for_each_into_two(
             grid,

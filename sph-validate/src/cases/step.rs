@@ -73,8 +73,10 @@
 //! tracks of its own, one 0.31Δx below the top wall, whose particles crossed
 //! into the fluid there and drifted into the wall. With the fluid taken in
 //! put on the buffer's nearest track (`OpenBoundary` module doc), S/10 runs
-//! to t = 900 (110 particles taken in; its x_r/S every 100 from t = 300 is
-//! 5.19, 5.99, 5.61, 6.14, 6.60, 4.77, 3.77 — unsteady). Its flow is not
+//! to t = 900 (42 particles taken in, the inflow's 11 tracks those of the
+//! start at the end; mass −0.43 %), and its x_r/S every 100 from t = 300 is
+//! 5.40, 5.87, 5.67, 5.81, 5.94, 6.42, 6.64: still lengthening, so the
+//! case's end at t = 600 is not its steady state. Its flow is not
 //! steady at t = 600:
 //! near-wall samples of the S/10 run every 100 from t = 200 give x_r/S
 //! between 5.1 and 6.3, and a recirculation on the top wall over
