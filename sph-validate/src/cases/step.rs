@@ -73,10 +73,11 @@
 //! tracks of its own, one 0.31Δx below the top wall, whose particles crossed
 //! into the fluid there and drifted into the wall. With the fluid taken in
 //! put on the buffer's nearest track (`OpenBoundary` module doc), S/10 runs
-//! to t = 900 (42 particles taken in, the inflow's 11 tracks those of the
-//! start at the end; mass −0.43 %), and its x_r/S every 100 from t = 300 is
-//! 5.40, 5.87, 5.67, 5.81, 5.94, 6.42, 6.64: still lengthening, so the
-//! case's end at t = 600 is not its steady state. Its flow is not
+//! to t = 1800 (42 particles taken in by t = 900, the inflow's 11 tracks
+//! those of the start; mass −0.43 % at t = 900, −0.68 % at 1800). Its x_r/S
+//! every 100 from t = 300 is 5.40, 5.87, 5.67, 5.81, 5.94, 6.42, 6.64, and
+//! from t = 1000 to 1800 5.59–6.46 (mean 6.17, −23 %): unsteady about a
+//! mean that the case's end at t = 600 already shows. Its flow is not
 //! steady at t = 600:
 //! near-wall samples of the S/10 run every 100 from t = 200 give x_r/S
 //! between 5.1 and 6.3, and a recirculation on the top wall over
