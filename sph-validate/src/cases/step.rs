@@ -58,10 +58,14 @@
 //! x = 0–20, 1.05 over 60–80 and 1.09 over 80–95 (1.00, 1.03 and 1.04 at
 //! t = 3000), their continuity density within 0.2 % of ρ0, and their speed
 //! falls along the channel as their number rises (mean u 0.052 → 0.046).
-//! The packing of the particles and their density drift apart, and the
-//! outflow (its buffer steady at 259–266 particles) passes fewer of them
+//! The packing of the particles and their density drift apart (the
+//! summation density Σ m_j W_ij of interior particles over x = 85–95 is
+//! 1.040 at t = 3000 and 1.088 at 4500, their continuity density 1.000;
+//! over x = 5–15 1.007 and 1.013), and the outflow (its buffer steady at
+//! 259–266 particles, as dense as the fluid beside it) passes fewer of them
 //! than the inflow feeds; S/10 shows none of it to t = 3000 (mass error
-//! 0.11 %). Not yet traced.
+//! 0.11 %). Not yet traced (a Shepard re-initialisation would not see it:
+//! a uniformly denser packing leaves Σ m W / Σ V W at ρ).
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
