@@ -64,8 +64,10 @@
 //! over x = 5–15 1.007 and 1.013), and the outflow (its buffer steady at
 //! 259–266 particles, as dense as the fluid beside it) passes fewer of them
 //! than the inflow feeds; S/10 shows none of it to t = 3000 (mass error
-//! 0.11 %). Not yet traced (a Shepard re-initialisation would not see it:
-//! a uniformly denser packing leaves Σ m W / Σ V W at ρ).
+//! 0.11 %). Run on, it stopped at t = 4834.2 (step 32 538), a fluid
+//! particle 0.061 inside the bed at x = 86.9, in the piled-up fluid (26 999
+//! particles, mass +4.6 %). Not yet traced (a Shepard re-initialisation
+//! would not see it: a uniformly denser packing leaves Σ m W / Σ V W at ρ).
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
@@ -76,8 +78,9 @@
 //! t = 652.9 (1.5 past it): fluid taken into the guided inflow had started
 //! tracks of its own, one 0.31Δx below the top wall, whose particles crossed
 //! into the fluid there and drifted into the wall. With the fluid taken in
-//! put on the buffer's nearest track (`OpenBoundary` module doc), S/10 runs
-//! to t = 1800 (42 particles taken in by t = 900, the inflow's 11 tracks
+//! put on the buffer's nearest track (`OpenBoundary` module doc), S/20 runs
+//! past that point to t = 400 (x_r/S 6.17 at t = 350, 6.34 at 400; its
+//! fluid mass +1.3 %), and S/10 runs to t = 1800 (42 particles taken in by t = 900, the inflow's 11 tracks
 //! those of the start; mass −0.43 % at t = 900, −0.68 % at 1800). Its x_r/S
 //! every 100 from t = 300 is 5.40, 5.87, 5.67, 5.81, 5.94, 6.42, 6.64, and
 //! from t = 1000 to 1800 5.59–6.46 (mean 6.17, −23 %): unsteady about a
