@@ -63,8 +63,13 @@
 //! 1.040 at t = 3000 and 1.088 at 4500, their continuity density 1.000;
 //! over x = 5–15 1.007 and 1.013), and the outflow (its buffer steady at
 //! 259–266 particles, as dense as the fluid beside it) passes fewer of them
-//! than the inflow feeds; S/10 shows none of it to t = 3000 (mass error
-//! 0.11 %). Run on, it stopped at t = 4834.2 (step 32 538), a fluid
+//! than the inflow feeds. S/10 shows none of it to the case's end at
+//! t = 3000 (mass error 0.11 %), but run on to t = 6000 (`run`, 2 threads,
+//! 404 s) it shows the same, later and slower: the Reynolds number of its
+//! flux 111.2, 107.0, 98.6, 93.1 at t = 3000, 4000, 5000, 6000 (x_r/S 2.47
+//! → 2.20), its fluid mass +0.11 %, +0.65 %, +1.18 %, +1.43 %. So the
+//! quick level's steady state is a plateau before the same drift, not the
+//! end of it. The paper level, run on, stopped at t = 4834.2 (step 32 538), a fluid
 //! particle 0.061 inside the bed at x = 86.9, in the piled-up fluid (26 999
 //! particles, mass +4.6 %). Not yet traced (a Shepard re-initialisation
 //! would not see it: a uniformly denser packing leaves Σ m W / Σ V W at ρ).
@@ -168,9 +173,10 @@ const QUICK_SPACING: f64 = STEP / 10.0;
 
 /// Re = 100 at the quick level: its S/10 errors (x_r/S 13.4 % short, the
 /// profiles 6.3–8.2 % off) with a margin of about a fifth, x_r/S within
-/// 16 % and the profiles within 10 %: at S/10 the flow is steady from
-/// t ≈ 1250 and these errors fall at about second order to S/15; the finer
-/// runs still move at t = 3000 (module doc). The mass error the paper level's 2 %
+/// 16 % and the profiles within 10 %: at S/10 the flow holds steady from
+/// t ≈ 1250 to the end at t = 3000 (it declines after, module doc) and these
+/// errors fall at about second order to S/15; the finer runs still move at
+/// t = 3000 (module doc). The mass error the paper level's 2 %
 /// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25).
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
