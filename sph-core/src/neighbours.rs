@@ -697,6 +697,77 @@ pub struct FormedPairs<'a, K: Kernel, const D: usize> {
     pub stream: &'a mut PairStream<D>,
 }
 
+/// Where a pass gets each particle's pairs: a stored [`NeighbourList`] or
+/// pairs formed on the fly ([`FormedPairs`]), the same pairs in the same
+/// order either way, so that one pass serves both and gives the same sums
+/// bit for bit.
+pub trait PairSource<const D: usize> {
+    /// Calls `visit(i, pairs of i, &mut first[i], &mut second[i])` for every
+    /// particle `i` at `positions` where `wanted(i)`; both outputs have one
+    /// entry per particle.
+    fn for_each_into_two<A: Send, B: Send>(
+        &mut self,
+        positions: &[Vector<D>],
+        first: &mut [A],
+        second: &mut [B],
+        wanted: impl Fn(usize) -> bool + Sync,
+        visit: impl Fn(usize, &[Pair<D>], &mut A, &mut B) + Sync,
+    );
+
+    /// As [`PairSource::for_each_into_two`] with one output per particle.
+    fn for_each<T: Send>(
+        &mut self,
+        positions: &[Vector<D>],
+        out: &mut [T],
+        wanted: impl Fn(usize) -> bool + Sync,
+        visit: impl Fn(usize, &[Pair<D>], &mut T) + Sync,
+    ) {
+        // A vector of () holds no memory.
+        let mut nothing = vec![(); out.len()];
+        self.for_each_into_two(positions, out, &mut nothing, wanted, |i, pairs, a, _| {
+            visit(i, pairs, a)
+        });
+    }
+}
+
+impl<const D: usize> PairSource<D> for &NeighbourList<D> {
+    fn for_each_into_two<A: Send, B: Send>(
+        &mut self,
+        positions: &[Vector<D>],
+        first: &mut [A],
+        second: &mut [B],
+        wanted: impl Fn(usize) -> bool + Sync,
+        visit: impl Fn(usize, &[Pair<D>], &mut A, &mut B) + Sync,
+    ) {
+        assert_eq!(first.len(), positions.len(), "one output per particle");
+        assert_eq!(second.len(), positions.len(), "one output per particle");
+        let list = &**self;
+        first
+            .par_iter_mut()
+            .zip(second.par_iter_mut())
+            .enumerate()
+            .for_each(|(i, (a, b))| {
+                if wanted(i) {
+                    visit(i, list.of(i), a, b);
+                }
+            });
+    }
+}
+
+impl<K: Kernel, const D: usize> PairSource<D> for FormedPairs<'_, K, D> {
+    fn for_each_into_two<A: Send, B: Send>(
+        &mut self,
+        positions: &[Vector<D>],
+        first: &mut [A],
+        second: &mut [B],
+        wanted: impl Fn(usize) -> bool + Sync,
+        visit: impl Fn(usize, &[Pair<D>], &mut A, &mut B) + Sync,
+    ) {
+        self.stream
+            .for_each_into_two(self.grid, positions, self.kernel, first, second, wanted, visit);
+    }
+}
+
 /// The pairs of each particle formed when it is visited and never stored:
 /// for a pass that reads each particle's pairs once, so that they are read
 /// back from the first-level cache instead of a list in memory (40 bytes a
@@ -712,33 +783,10 @@ pub struct PairStream<const D: usize> {
 }
 
 impl<const D: usize> PairStream<D> {
-    /// Calls `visit(i, pairs of i, &mut out[i])` for every particle `i` where
-    /// `wanted(i)`, with a grid built on the same `positions` with cells of
-    /// edge ≥ R/[`CELLS_PER_SUPPORT`]; `out` has one entry per particle.
-    pub fn for_each<K: Kernel, T: Send>(
-        &mut self,
-        grid: &CellGrid<D>,
-        positions: &[Vector<D>],
-        kernel: &ScaledKernel<K, D>,
-        out: &mut [T],
-        wanted: impl Fn(usize) -> bool + Sync,
-        visit: impl Fn(usize, &[Pair<D>], &mut T) + Sync,
-    ) {
-        // A vector of () holds no memory.
-        let mut nothing = vec![(); out.len()];
-        self.for_each_into_two(
-            grid,
-            positions,
-            kernel,
-            out,
-            &mut nothing,
-            wanted,
-            |i, pairs, a, _| visit(i, pairs, a),
-        );
-    }
-
-    /// As [`PairStream::for_each`], with two outputs per particle:
-    /// `visit(i, pairs of i, &mut first[i], &mut second[i])`.
+    /// Calls `visit(i, pairs of i, &mut first[i], &mut second[i])` for every
+    /// particle `i` where `wanted(i)`, with a grid built on the same
+    /// `positions` with cells of edge ≥ R/[`CELLS_PER_SUPPORT`]; both outputs
+    /// have one entry per particle (through [`FormedPairs`], a [`PairSource`]).
     #[allow(clippy::too_many_arguments)]
     pub fn for_each_into_two<K: Kernel, A: Send, B: Send>(
         &mut self,
@@ -876,10 +924,14 @@ mod tests {
         let mut list = NeighbourList::default();
         list.build(&grid, &x, &kernel);
         let mut formed = vec![Vec::new(); x.len()];
-        PairStream::default().for_each(
-            &grid,
+        let mut stream = PairStream::default();
+        let mut pairs = FormedPairs {
+            grid: &grid,
+            kernel: &kernel,
+            stream: &mut stream,
+        };
+        pairs.for_each(
             &x,
-            &kernel,
             &mut formed,
             |i| i % 7 != 3,
             |_, pairs, out| *out = pairs.to_vec(),

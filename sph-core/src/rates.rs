@@ -8,14 +8,12 @@
 //! on any number of threads.
 
 use crate::continuity_delta::ContinuitySums;
-use crate::kernel::Kernel;
 use crate::math::Vector;
 use crate::momentum::{MomentumSums, PressureForm, ViscousTerm};
-use crate::neighbours::{FormedPairs, NeighbourList, Pair};
+use crate::neighbours::{Pair, PairSource};
 use crate::particles::Particles;
 use crate::renormalisation::Renormalised;
 use crate::shifting_delta_plus::ShiftSums;
-use rayon::prelude::*;
 
 /// The time derivatives of one particle.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -106,10 +104,12 @@ impl Terms {
 
 /// Evaluates the chosen [`Terms`] for every integrated particle; walls, and
 /// terms not chosen, get zero. The shifting sums are computed only for
-/// shifted particles, and only when `shift` is given.
+/// shifted particles, and only when the terms ask for them. The pairs come
+/// from a stored list or are formed on the fly ([`PairSource`]): the same
+/// sums in the same order, so the same rates bit for bit.
 pub fn evaluate_rates<const D: usize>(
     particles: &Particles<D>,
-    neighbours: &NeighbourList<D>,
+    pairs: impl PairSource<D>,
     renormalised: &[Renormalised<D>],
     constants: &RateConstants<D>,
     terms: Terms,
@@ -128,52 +128,16 @@ pub fn evaluate_rates<const D: usize>(
         renormalised,
         constants,
     };
-    let list = neighbours;
+    // A vector of () holds no memory: the sink of passes without shifting.
+    let none = &mut vec![(); n];
     match (terms.momentum, terms.continuity, terms.shifting) {
-        (true, true, true) => run.with_shift::<true, true>(list, rates, shift),
-        (true, false, true) => run.with_shift::<true, false>(list, rates, shift),
-        (false, true, true) => run.with_shift::<false, true>(list, rates, shift),
-        (false, false, true) => run.with_shift::<false, false>(list, rates, shift),
-        (true, true, false) => run.without_shift::<true, true>(list, rates),
-        (true, false, false) => run.without_shift::<true, false>(list, rates),
-        (false, true, false) => run.without_shift::<false, true>(list, rates),
-        (false, false, false) => {}
-    }
-}
-
-/// As [`evaluate_rates`], each integrated particle's pairs formed on the fly
-/// ([`crate::neighbours::PairStream`]) instead of read from a stored list: the same sums in the
-/// same order, so the same rates bit for bit, without writing and reading
-/// back a list of every pair.
-pub fn evaluate_rates_streamed<K: Kernel, const D: usize>(
-    particles: &Particles<D>,
-    pairs: FormedPairs<'_, K, D>,
-    renormalised: &[Renormalised<D>],
-    constants: &RateConstants<D>,
-    terms: Terms,
-    rates: &mut Vec<Rates<D>>,
-    shift: &mut Vec<ShiftSums<D>>,
-) {
-    let n = particles.len();
-    rates.clear();
-    rates.resize(n, Rates::default());
-    shift.clear();
-    if terms.shifting {
-        shift.resize(n, ShiftSums::new());
-    }
-    let run = Pass {
-        particles,
-        renormalised,
-        constants,
-    };
-    match (terms.momentum, terms.continuity, terms.shifting) {
-        (true, true, true) => run.streamed::<K, true, true, true>(pairs, rates, shift),
-        (true, false, true) => run.streamed::<K, true, false, true>(pairs, rates, shift),
-        (false, true, true) => run.streamed::<K, false, true, true>(pairs, rates, shift),
-        (false, false, true) => run.streamed::<K, false, false, true>(pairs, rates, shift),
-        (true, true, false) => run.streamed::<K, true, true, false>(pairs, rates, &mut vec![(); n]),
-        (true, false, false) => run.streamed::<K, true, false, false>(pairs, rates, &mut vec![(); n]),
-        (false, true, false) => run.streamed::<K, false, true, false>(pairs, rates, &mut vec![(); n]),
+        (true, true, true) => run.over::<true, true, true>(pairs, rates, shift),
+        (true, false, true) => run.over::<true, false, true>(pairs, rates, shift),
+        (false, true, true) => run.over::<false, true, true>(pairs, rates, shift),
+        (false, false, true) => run.over::<false, false, true>(pairs, rates, shift),
+        (true, true, false) => run.over::<true, true, false>(pairs, rates, none),
+        (true, false, false) => run.over::<true, false, false>(pairs, rates, none),
+        (false, true, false) => run.over::<false, true, false>(pairs, rates, none),
         (false, false, false) => {}
     }
 }
@@ -203,39 +167,17 @@ struct Pass<'a, const D: usize> {
 }
 
 impl<const D: usize> Pass<'_, D> {
-    fn with_shift<const M: bool, const C: bool>(
+    /// The pass over every integrated particle's `pairs`; the shifting sums
+    /// of shifted particles go to `shift` when `S`.
+    fn over<const M: bool, const C: bool, const S: bool>(
         &self,
-        list: &NeighbourList<D>,
-        rates: &mut [Rates<D>],
-        shift: &mut [ShiftSums<D>],
-    ) {
-        let kind = &self.particles.kind;
-        rates
-            .par_iter_mut()
-            .zip(shift.par_iter_mut())
-            .enumerate()
-            .for_each(|(i, (r, s))| {
-                if kind[i].is_shifted() {
-                    (*r, *s) = self.particle::<M, C, true>(i, list.of(i));
-                } else if kind[i].is_integrated() {
-                    *r = self.particle::<M, C, false>(i, list.of(i)).0;
-                }
-            });
-    }
-
-    /// The pass with its pairs formed on the fly; the shifting sums of
-    /// shifted particles go to `shift` when `S`.
-    fn streamed<K: Kernel, const M: bool, const C: bool, const S: bool>(
-        &self,
-        pairs: FormedPairs<'_, K, D>,
+        mut pairs: impl PairSource<D>,
         rates: &mut [Rates<D>],
         shift: &mut [impl ShiftSink<D>],
     ) {
         let kind = &self.particles.kind;
-        pairs.stream.for_each_into_two(
-            pairs.grid,
+        pairs.for_each_into_two(
             &self.particles.position,
-            pairs.kernel,
             rates,
             shift,
             |i| kind[i].is_integrated(),
@@ -249,15 +191,6 @@ impl<const D: usize> Pass<'_, D> {
                 }
             },
         );
-    }
-
-    fn without_shift<const M: bool, const C: bool>(&self, list: &NeighbourList<D>, rates: &mut [Rates<D>]) {
-        let kind = &self.particles.kind;
-        rates.par_iter_mut().enumerate().for_each(|(i, r)| {
-            if kind[i].is_integrated() {
-                *r = self.particle::<M, C, false>(i, list.of(i)).0;
-            }
-        });
     }
 
     /// One particle's sums over its `pairs`: momentum if `M`, continuity

@@ -10,11 +10,9 @@
 //! convention (a ⊗ b)_mn = a_m b_n, and only M_i⁻¹ as defined here makes the
 //! gradient exact — see the test.)
 
-use crate::kernel::Kernel;
 use crate::math::{inverse, smallest_symmetric_eigenvalue, Matrix, Vector};
-use crate::neighbours::{FormedPairs, NeighbourList, Pair};
+use crate::neighbours::{Pair, PairSource};
 use crate::particles::Particles;
-use rayon::prelude::*;
 
 /// What the renormalization pass yields for one particle.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,42 +42,22 @@ impl<const D: usize> Default for Renormalised<D> {
     }
 }
 
-/// Computes [`Renormalised`] for every integrated particle (walls keep the default).
+/// Computes [`Renormalised`] for every integrated particle (walls keep the
+/// default), its pairs from a stored list or formed on the fly
+/// ([`PairSource`]: the same values bit for bit).
 ///
 /// Returns the number of particles whose L_i fell back to the identity.
 pub fn renormalise<const D: usize>(
     particles: &Particles<D>,
-    neighbours: &NeighbourList<D>,
+    mut pairs: impl PairSource<D>,
     min_determinant: f64,
     out: &mut Vec<Renormalised<D>>,
 ) -> usize {
     out.clear();
     out.resize(particles.len(), Renormalised::default());
     let kind = &particles.kind;
-    out.par_iter_mut().enumerate().for_each(|(i, o)| {
-        if kind[i].is_integrated() {
-            *o = renormalised(particles, i, neighbours.of(i), min_determinant);
-        }
-    });
-    out.iter().filter(|o| o.fell_back).count()
-}
-
-/// As [`renormalise`], each particle's pairs formed on the fly
-/// ([`crate::neighbours::PairStream`]): the same sums in the same order, so
-/// the same values bit for bit.
-pub fn renormalise_streamed<K: Kernel, const D: usize>(
-    particles: &Particles<D>,
-    pairs: FormedPairs<'_, K, D>,
-    min_determinant: f64,
-    out: &mut Vec<Renormalised<D>>,
-) -> usize {
-    out.clear();
-    out.resize(particles.len(), Renormalised::default());
-    let kind = &particles.kind;
-    pairs.stream.for_each(
-        pairs.grid,
+    pairs.for_each(
         &particles.position,
-        pairs.kernel,
         out,
         |i| kind[i].is_integrated(),
         |i, pairs, o| *o = renormalised(particles, i, pairs, min_determinant),
@@ -129,7 +107,7 @@ fn renormalised<const D: usize>(
 mod tests {
     use super::*;
     use crate::kernel::{ScaledKernel, WendlandC2};
-    use crate::neighbours::Periodicity;
+    use crate::neighbours::{NeighbourList, Periodicity};
     use crate::particles::{Particle, ParticleKind};
     use crate::random::SplitMix64;
 

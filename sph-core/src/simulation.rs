@@ -21,10 +21,10 @@ use crate::math::Vector;
 use crate::neighbours::{CellGrid, FormedPairs, GridError, NeighbourList, PairStream, Periodicity};
 use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
-use crate::rates::{evaluate_rates, evaluate_rates_streamed, RateConstants, Rates, Terms};
+use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
 
 use crate::checkpoint::{Checkpoint, RestoreError, CHECKPOINT_FORMAT};
-use crate::renormalisation::{renormalise, renormalise_streamed, Renormalised};
+use crate::renormalisation::{renormalise, Renormalised};
 use crate::shifting_delta_plus::{shift_displacement, taylor_correction, ShiftSums};
 use crate::timers::{Phase, PhaseTimers};
 use rayon::prelude::*;
@@ -598,7 +598,7 @@ impl<const D: usize> Simulation<D> {
                     kernel: &kernel,
                     stream: &mut self.stream,
                 };
-                renormalise_streamed(particles, pairs, min_determinant, &mut self.renormalised)
+                renormalise(particles, pairs, min_determinant, &mut self.renormalised)
             } else {
                 renormalise(
                     particles,
@@ -628,7 +628,7 @@ impl<const D: usize> Simulation<D> {
                     kernel: &kernel,
                     stream: &mut self.stream,
                 };
-                evaluate_rates_streamed(particles, pairs, renormalised, &constants, terms, rates, shift);
+                evaluate_rates(particles, pairs, renormalised, &constants, terms, rates, shift);
             } else {
                 let list = &self.neighbours;
                 evaluate_rates(particles, list, renormalised, &constants, terms, rates, shift);

@@ -10,8 +10,8 @@ use sph_core::momentum::{PressureForm, ViscousTerm};
 use sph_core::neighbours::{CellGrid, FormedPairs, NeighbourList, PairStream};
 use sph_core::prelude::*;
 use sph_core::random::SplitMix64;
-use sph_core::rates::{evaluate_rates, evaluate_rates_streamed, RateConstants, Terms};
-use sph_core::renormalisation::{renormalise, renormalise_streamed};
+use sph_core::rates::{evaluate_rates, RateConstants, Terms};
+use sph_core::renormalisation::renormalise;
 
 #[test]
 fn streamed_passes_equal_the_stored_lists_bit_for_bit() {
@@ -51,7 +51,7 @@ fn streamed_passes_equal_the_stored_lists_bit_for_bit() {
         kernel: &kernel,
         stream: &mut stream,
     };
-    let streamed_fallbacks = renormalise_streamed(&particles, pairs, 1e-3, &mut streamed_renormalised);
+    let streamed_fallbacks = renormalise(&particles, pairs, 1e-3, &mut streamed_renormalised);
     assert_eq!(fallbacks, streamed_fallbacks);
     assert_eq!(renormalised, streamed_renormalised);
     let walls = particles
@@ -79,7 +79,7 @@ fn streamed_passes_equal_the_stored_lists_bit_for_bit() {
                 kernel: &kernel,
                 stream: &mut stream,
             };
-            evaluate_rates_streamed(
+            evaluate_rates(
                 &particles,
                 pairs,
                 &renormalised,
