@@ -71,8 +71,28 @@
 //! quick level's steady state is a plateau before the same drift, not the
 //! end of it. The paper level, run on, stopped at t = 4834.2 (step 32 538), a fluid
 //! particle 0.061 inside the bed at x = 86.9, in the piled-up fluid (26 999
-//! particles, mass +4.6 %). Not yet traced (a Shepard re-initialisation
-//! would not see it: a uniformly denser packing leaves Σ m W / Σ V W at ρ).
+//! particles, mass +4.6 %). Traced to the shifts: from the S/10 run's
+//! t = 6000 checkpoint, nine steps with a snapshot each, the summation
+//! density Σ m_j W_ij of every particle away from the walls against its
+//! density (matched by id) grows along its path, ln(Σ m W/ρ) by 6.2 × 10⁻⁵
+//! per unit time over x = 40–80 and 9.3 × 10⁻⁵ over x = 80–96 (standard
+//! errors 0.1 × 10⁻⁵), and by 0.9 and 0.95 × 10⁻⁵ with the shifting
+//! switched off for those steps. The shifts rearrange the particles and
+//! raise their summation density; Eq. 7's Taylor correction books none of
+//! it in ρ, so the pressure never resists the packing (a Shepard
+//! re-initialisation would not see it either: a uniformly denser packing
+//! leaves Σ m W / Σ V W at ρ). Tried (a scratch build) and dropped: each
+//! shift's volume change taken into the density instead of Eq. 7's
+//! pressure correction, ρ_i ← ρ_i (1 − Σ_j (δr_j − δr_i)·∇_i W_ij V_j) at
+//! the next continuity pass (it books a single shift's change of Σ m W to
+//! within 3 % on a jittered box). At S/10 to t = 6000 it leaves no pile-up
+//! (Σ m W/ρ flat at 0.985 along the channel, the fluid 4729 → 4718
+//! particles by t = 3000 and steady after, mass −1.7 %), but the flow runs
+//! 49–58 % fast (Re of the flux 149 at t = 3000, 158 at 6000): the shifts'
+//! regularization lowers the density most where the shear disorders the
+//! packing, and along the inlet channel the pressure falls by three times
+//! what the body force balances. It also cost 2.4 % per particle-step with
+//! the paper's form chosen.
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
