@@ -92,7 +92,31 @@
 //! regularization lowers the density most where the shear disorders the
 //! packing, and along the inlet channel the pressure falls by three times
 //! what the body force balances. It also cost 2.4 % per particle-step with
-//! the paper's form chosen.
+//! the paper's form chosen. With the renormalized divergence of δr instead
+//! (the trace of L_i Σ_j (δr_j − δr_i) ⊗ ∇_i W_ij V_j) the flux ran as fast
+//! (Re 103.0 and 121.7 at t = 1000 and 1500, against 103.0 and 122.9, and
+//! 99.3 and 113.4 with Eq. 7) and the density left its bound at t = 1569.
+//! The difference form's sum over the particles, Σ_i V_i ∇·δr_i =
+//! −2 Σ_i V_i δr_i·Σ_j ∇_i W_ij V_j, is positive for a shift down the
+//! kernel-gradient sum (it lowers Σ m W in total without changing the
+//! area); the conservative form Σ_j (δr_j + δr_i)·∇_i W_ij V_j, whose sum
+//! vanishes, ran as fast again (Re 103.3, 121.6, 134.2, 146.8, 157.8 at
+//! t = 1000, 1500, … 3000), the fluid falling to 4599 particles by
+//! t = 3500 (mass −4.1 %), Σ m W/ρ 0.96–0.97 along the outlet channel.
+//! Where the shifts' bias comes from: the walls' rule that no fluid
+//! particle within R of a wall is shifted towards it
+//! (`sph_boundary::Wall`). In the piled-up state the fluid beside the
+//! bottom wall is denser than the wall's lattice, and its gradient sums
+//! point towards the wall (the shift's v_y −3 to −7 × 10⁻³ over the first
+//! four rows, x = 40–90, t = 6000), which the rule removes; one step from
+//! that checkpoint, the shifts change ln Σ m W of the particles away from
+//! the walls by +5.1 and +7.75 × 10⁻⁵ per unit time over x = 40–80 and
+//! 80–96 (−3.1 × 10⁻⁵ over 0–40) with the rule, by −61 and −49 × 10⁻⁵
+//! without it. Run from the start with the rule only for particles within
+//! 0.3Δx of a wall (a scratch build), S/10 loses fluid instead: 4729 →
+//! 4382 → 4318 particles at t = 1000 and 1500 (mass −9.8 %). With Eq. 7
+//! the fluid's particle count is set by the bias of the shifts at its
+//! walls, not by its pressure.
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
