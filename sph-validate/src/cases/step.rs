@@ -103,6 +103,18 @@
 //! vanishes, ran as fast again (Re 103.3, 121.6, 134.2, 146.8, 157.8 at
 //! t = 1000, 1500, … 3000), the fluid falling to 4599 particles by
 //! t = 3500 (mass −4.1 %), Σ m W/ρ 0.96–0.97 along the outlet channel.
+//! With the volume booked (difference form), the walls' rule matters: cut
+//! to particles within 0.3Δx of a wall, or dropped (the pressure now
+//! resists a particle's approach), the flux runs at Re 96.3, 106.6, 112.2,
+//! 117.3, 119.6 and 96.2, 104.4, 115.1, 120.4, 120.4 at t = 1000, 1500, …
+//! 3000 (Eq. 7 with the rule: 99.3, 113.4, 113.7, 109.3, 111.2), the fluid
+//! steady (4722 particles at t = 3000 without the rule, Σ m W/ρ 0.986–0.988
+//! along the channel, no particle in a wall), but its profiles 11.7–15.1 %
+//! off at t = 3000, outside the quick tolerance, and the inlet channel's
+//! density still falling along it (0.9991 → 0.9949). Run on to t = 6000
+//! without the rule it stays so: Re of the flux 122.1, 125.2, 123.4 at
+//! t = 4000, 5000, 6000, the fluid at 4717–4722 particles, no particle in
+//! a wall. The most promising form so far, not yet measured at S/15.
 //! Where the shifts' bias comes from: the walls' rule that no fluid
 //! particle within R of a wall is shifted towards it
 //! (`sph_boundary::Wall`). In the piled-up state the fluid beside the
@@ -114,9 +126,13 @@
 //! 80–96 (−3.1 × 10⁻⁵ over 0–40) with the rule, by −61 and −49 × 10⁻⁵
 //! without it. Run from the start with the rule only for particles within
 //! 0.3Δx of a wall (a scratch build), S/10 loses fluid instead: 4729 →
-//! 4382 → 4318 particles at t = 1000 and 1500 (mass −9.8 %). With Eq. 7
-//! the fluid's particle count is set by the bias of the shifts at its
-//! walls, not by its pressure.
+//! 4382 → 4318 particles at t = 1000 and 1500 (mass −9.8 %); within
+//! 0.55Δx, it gains 3.8 % by t = 1000 (4911 particles, against 4771 with
+//! the rule as it is). With Eq. 7 the fluid's particle count is set by the
+//! bias of the shifts at its walls, not by its pressure: in the piled-up
+//! state the rows beside the bottom wall have moved off it (the first from
+//! y = 0.240 at the start to 0.295 at t = 3000, the second from 0.721 to
+//! 0.886), where the start's gradient sums were balanced to 4 × 10⁻⁴.
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
