@@ -114,7 +114,11 @@
 //! density still falling along it (0.9991 → 0.9949). Run on to t = 6000
 //! without the rule it stays so: Re of the flux 122.1, 125.2, 123.4 at
 //! t = 4000, 5000, 6000, the fluid at 4717–4722 particles, no particle in
-//! a wall. The most promising form so far, not yet measured at S/15.
+//! a wall. At S/15 (one thread, 1153 s) the excess hardly falls: Re 94.5,
+//! 106.4, 112.3, 115.5, 117.5 at t = 1000, 1500, … 3000 (Eq. 7: 104 at
+//! t = 3000, +4.1 %), profiles 11.2–12.7 % off, the fluid 10 485 → 10 347
+//! particles (mass −1.5 %). It holds the fluid, but its flux is biased by
+//! a sixth at both resolutions, so it does not replace Eq. 7 here.
 //! Where the shifts' bias comes from: the walls' rule that no fluid
 //! particle within R of a wall is shifted towards it
 //! (`sph_boundary::Wall`). In the piled-up state the fluid beside the
