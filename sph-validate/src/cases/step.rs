@@ -88,10 +88,9 @@
 //! within 3 % on a jittered box). At S/10 to t = 6000 it leaves no pile-up
 //! (Σ m W/ρ flat at 0.985 along the channel, the fluid 4729 → 4718
 //! particles by t = 3000 and steady after, mass −1.7 %), but the flow runs
-//! 49–58 % fast (Re of the flux 149 at t = 3000, 158 at 6000): the shifts'
-//! regularization lowers the density most where the shear disorders the
-//! packing, and along the inlet channel the pressure falls by three times
-//! what the body force balances. It also cost 2.4 % per particle-step with
+//! 49–58 % fast (Re of the flux 149 at t = 3000, 158 at 6000): along the
+//! inlet channel the density falls (0.9987 → 0.9953), a pressure drop
+//! three times what the body force balances there. It also cost 2.4 % per particle-step with
 //! the paper's form chosen. With the renormalized divergence of δr instead
 //! (the trace of L_i Σ_j (δr_j − δr_i) ⊗ ∇_i W_ij V_j) the flux ran as fast
 //! (Re 103.0 and 121.7 at t = 1000 and 1500, against 103.0 and 122.9, and
@@ -119,6 +118,7 @@
 //! t = 3000, +4.1 %), profiles 11.2–12.7 % off, the fluid 10 485 → 10 347
 //! particles (mass −1.5 %). It holds the fluid, but its flux is biased by
 //! a sixth at both resolutions, so it does not replace Eq. 7 here.
+//!
 //! Where the shifts' bias comes from: the walls' rule that no fluid
 //! particle within R of a wall is shifted towards it
 //! (`sph_boundary::Wall`). In the piled-up state the fluid beside the
