@@ -509,7 +509,8 @@ impl<const D: usize> PairFormer<D> {
                     r_ij,
                     distance_squared,
                 };
-                n += (distance_squared < r2 && j as usize != i) as usize;
+                // `&`, not `&&`: both tests evaluated, so no branch.
+                n += ((distance_squared < r2) & (j as usize != i)) as usize;
             }
         });
         kernel_values.evaluate(&candidates[..n], kernel);

@@ -108,7 +108,7 @@ enum Command {
     /// and integrator; writes OUT/sweep-CASE/sweep.csv and sweep.png and
     /// prints the observed convergence orders.
     Sweep {
-        /// The case (taylor-green, open-channel-re10, open-channel-re100).
+        /// The case (taylor-green, open-channel-re10, open-channel-re100, cylinder-re200).
         case: String,
         /// Resolutions in the case's unit (default: the case's three).
         #[arg(long, value_delimiter = ',')]

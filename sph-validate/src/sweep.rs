@@ -6,6 +6,7 @@
 //! A run that goes unstable is a result, not an abort: its row carries the
 //! reason and no error, and the sweep goes on.
 
+use crate::cases::cylinder::CASE as CYLINDER;
 use crate::cases::open_channel::{RE10, RE100};
 use crate::cases::taylor_green::CASE as TAYLOR_GREEN;
 use crate::cases::write_csv;
@@ -31,8 +32,8 @@ pub trait Sweep: Case {
 }
 
 /// The cases with a sweep.
-pub fn sweepable() -> [&'static dyn Sweep; 3] {
-    [&TAYLOR_GREEN, &RE10, &RE100]
+pub fn sweepable() -> [&'static dyn Sweep; 4] {
+    [&TAYLOR_GREEN, &RE10, &RE100, &CYLINDER]
 }
 
 /// The case named `name`, if it has a sweep.
@@ -303,9 +304,12 @@ mod tests {
     #[test]
     fn every_sweepable_case_is_registered_under_its_name() {
         for s in sweepable() {
-            assert!(crate::registry::select(Some(s.name()), false)
-                .iter()
-                .any(|c| c.name() == s.name()));
+            let registered = |candidates| {
+                crate::registry::select(Some(s.name()), candidates)
+                    .iter()
+                    .any(|c| c.name() == s.name())
+            };
+            assert!(registered(false) || registered(true), "{}", s.name());
             assert_eq!(find(s.name()).map(|f| f.name()), Some(s.name()));
         }
         assert!(find("no-such-case").is_none());

@@ -74,8 +74,9 @@
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::metrics::shedding;
-use crate::registry::{Case, Check, Level, Outcome};
+use crate::metrics::{self, shedding};
+use crate::registry::{Case, Check, Cost, Level, Outcome};
+use crate::sweep::{Numerics, Sweep};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::{cylinder_history, cylinder_statistics, quoted, CylinderMesh};
 use sph_core::prelude::*;
@@ -154,25 +155,8 @@ impl Case for Cylinder {
             Level::Paper => PAPER,
         };
         let scene = self.scene(lv.across, lv.end)?;
-        let density = scene.parameters.reference_density;
-        let built = scene.build()?;
-        let history = built
-            .forces
-            .first()
-            .ok_or("the cylinder scene records the force on its cylinder")?
-            .1
-            .clone();
-        let mut sim = built.simulation;
         let label = format!("{} D/Δx = {}", self.name(), lv.across);
-        let cost = run_to_end(&mut sim, scene.run.end_time, &label, |_| Ok(()))?;
-        let samples = history.lock().expect("force history").clone();
-        let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
-        for s in &samples {
-            let c = s.coefficients(density, SPEED, DIAMETER);
-            t.push(s.time * SPEED / DIAMETER);
-            cd.push(c.x);
-            cl.push(c.y);
-        }
+        let Forces { t, cd, cl, cost, sim } = simulate(&scene, &label)?;
         std::fs::create_dir_all(out)?;
         let rows = (0..t.len()).map(|k| (t[k], cd[k], cl[k]));
         write_csv(&out.join("forces.csv"), &["t_star", "C_D", "C_L"], rows)?;
@@ -229,6 +213,84 @@ impl Case for Cylinder {
     }
 }
 
+/// What a run of the scene leaves: the force coefficients over t U/D, its
+/// cost and its final state.
+struct Forces {
+    t: Vec<f64>,
+    cd: Vec<f64>,
+    cl: Vec<f64>,
+    cost: Cost,
+    sim: Simulation<2>,
+}
+
+/// Runs `scene` to its end and reads C_D(t) and C_L(t) = 2F/(ρU²D) off the
+/// force history of its cylinder.
+fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
+    let density = scene.parameters.reference_density;
+    let built = scene.build()?;
+    let history = built
+        .forces
+        .first()
+        .ok_or("the cylinder scene records the force on its cylinder")?
+        .1
+        .clone();
+    let mut sim = built.simulation;
+    let cost = run_to_end(&mut sim, scene.run.end_time, label, |_| Ok(()))?;
+    let samples = history.lock().expect("force history").clone();
+    let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
+    for s in &samples {
+        let c = s.coefficients(density, SPEED, DIAMETER);
+        t.push(s.time * SPEED / DIAMETER);
+        cd.push(c.x);
+        cl.push(c.y);
+    }
+    Ok(Forces { t, cd, cl, cost, sim })
+}
+
+impl Sweep for Cylinder {
+    fn resolution_unit(&self) -> &'static str {
+        "particles across the diameter"
+    }
+
+    /// D/Δx = 10, 15 and 20: 20 is the coarsest that sheds as the grid does
+    /// (module doc), about an hour on 2 cores with the quintic spline and
+    /// the leapfrog to t U/D = 55; the paper's 40 would take about sixteen.
+    fn default_resolutions(&self) -> Vec<usize> {
+        vec![10, 15, 20]
+    }
+
+    fn error_metric(&self) -> &'static str {
+        "largest relative error of mean C_D, C_L amplitude and St (t U/D ≥ 30, to 60)"
+    }
+
+    /// The paper level's run (to t U/D = 60, statistics from 30) at D/Δx =
+    /// `resolution`; a run that does not shed periodically is a failure of
+    /// the sweep's row, not an error of 100 %.
+    fn measure(&self, resolution: usize, numerics: Numerics) -> Result<(f64, Cost), Box<dyn Error>> {
+        let mut scene = self.scene(resolution, PAPER.end)?;
+        numerics.apply(&mut scene.parameters);
+        let label = format!("{} D/Δx = {resolution}, {}", self.name(), numerics.label());
+        let forces = simulate(&scene, &label)?;
+        let s = shedding(&forces.t, &forces.cd, &forces.cl, PAPER.window_start, 0.25)?;
+        Ok((largest_shedding_error(&s), forces.cost))
+    }
+}
+
+/// The sweep's error: the largest of |mean C_D|, |C_L amplitude| and |St|
+/// relative to the grid solution (mesh M2), t U/D being in units of D/U so
+/// that the lift frequency is St.
+fn largest_shedding_error(s: &metrics::Shedding) -> f64 {
+    let reference = cylinder_statistics(CylinderMesh::M2);
+    [
+        s.drag_mean / reference.drag_mean,
+        s.lift_amplitude / reference.lift_amplitude,
+        s.frequency / reference.strouhal,
+    ]
+    .iter()
+    .map(|ratio| (ratio - 1.0).abs())
+    .fold(0.0, f64::max)
+}
+
 /// C_D(t), C_L(t) against the grid history, and a snapshot coloured by |u|.
 fn figures(
     out: &Path,
@@ -277,4 +339,26 @@ fn figures(
     Ok(["drag.png", "lift.png", "snapshot.png"]
         .map(String::from)
         .to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_sweep_error_is_the_largest_relative_miss_of_the_three_statistics() {
+        let grid = cylinder_statistics(CylinderMesh::M2);
+        let at = |drag: f64, lift: f64, st: f64| metrics::Shedding {
+            drag_mean: drag * grid.drag_mean,
+            lift_amplitude: lift * grid.lift_amplitude,
+            frequency: st * grid.strouhal,
+            periods: 4,
+            window: (30.0, 50.0),
+        };
+        assert!(largest_shedding_error(&at(1.0, 1.0, 1.0)) < 1e-12);
+        let e = largest_shedding_error(&at(1.02, 0.9, 1.05));
+        assert!((e - 0.1).abs() < 1e-12, "{e}");
+        let e = largest_shedding_error(&at(1.3, 1.0, 1.0));
+        assert!((e - 0.3).abs() < 1e-12, "{e}");
+    }
 }
