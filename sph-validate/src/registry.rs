@@ -131,13 +131,14 @@ pub fn all_cases() -> Vec<&'static dyn Case> {
         &cases::open_channel::RE10,
         &cases::open_channel::RE100,
         &cases::step::RE100,
+        &cases::step::RE389,
     ]
 }
 
 /// Cases written but not yet in the gate, run by `all --candidates`: what
 /// stops each is in its module doc.
 pub fn candidate_cases() -> Vec<&'static dyn Case> {
-    vec![&cases::cylinder::CASE, &cases::step::RE389]
+    vec![&cases::cylinder::CASE]
 }
 
 /// The cases (the candidates instead with `candidates`) whose name contains

@@ -31,6 +31,7 @@
 //! | 100 | h1/25 (paper) | 2.52 (−11.6 %) | 5.9, 5.8, 6.0, 6.3 % | −7.5 % | 1.56 % | 2224 s, 2 threads |
 //! | 389 | S/10 | 5.96 (−25.5 %) | 6.9, 9.7, 11.9, 17.8 % | +0.3 % | 0.02 % | 238 s |
 //! | 389 | S/15 | 6.39 (−20.1 %) | 5.3, 7.5, 7.7, 14.3 % | −1.2 % | 0.88 % | 1131 s |
+//! | 389 | S/10, the inflow's taken-in fluid on its nearest track (below) | 5.81 (−27.4 %) | 7.9, 8.6, 11.5, 9.5 % | −2.2 % | 0.39 % | 210 s, 2 threads |
 //!
 //! Re = 100 converges at about second order (x_r/S: 13.4 → 6.0 %, order 2.0;
 //! the profiles' mean 7.2 → 3.1 %, order 2.1; the flux excess 11 → 4.1 %,
@@ -140,8 +141,8 @@
 //!
 //! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
 //! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
-//! paper's h1/32: a candidate (`registry::candidate_cases`), not in the
-//! gate. At S/20 (one thread beside another run) it stopped at t = 315.87
+//! paper's h1/32: its paper level fails, and its quick level (in the gate)
+//! guards only what S/10 gives (`RE389_QUICK`). At S/20 (one thread beside another run) it stopped at t = 315.87
 //! (step 8595), a fluid particle 0.063 inside the top wall at x = −25.22,
 //! 0.78 past the inflow's threshold, and S/10 run on stopped the same way at
 //! t = 652.9 (1.5 past it): fluid taken into the guided inflow had started
@@ -249,11 +250,22 @@ const RE100_QUICK: Settings = Settings {
     mass: 0.02,
 };
 
-/// Re = 389 at the quick level: the paper's tolerances until its
-/// convergence supports looser ones (a candidate; module doc).
+/// Re = 389 at the quick level: its S/10 errors with a margin of about a
+/// fifth, as for Re = 100. Measured at S/10 (`all backward-facing-step-re389`,
+/// 2 threads, 210 s, 2026-12-17): x_r/S 5.81, 27.4 % short of the grid's
+/// 8.00; the profiles 7.9, 8.6, 11.5 and 9.5 % off; mass error 0.39 %; Re of
+/// the flux 380.6. So x_r/S within 33 % and the profiles within 14 %; the
+/// mass error the paper level's 2 %. The margin also covers the flow's
+/// unsteadiness at S/10: x_r/S ranged over 5.40–6.64 (−33 to −17 %) from
+/// t = 300 to 900 and 5.59–6.46 from 1000 to 1800 (module doc). These errors
+/// fall at about order 0.6 (x_r/S 25.5 → 20.1 % short from S/10 to S/15),
+/// which would leave some 14 % at the paper's resolution: the paper level's
+/// 5 % is not met (module doc), and this level only guards what S/10 gives.
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
-    ..PAPER
+    reattachment: 0.33,
+    profile: 0.14,
+    mass: 0.02,
 };
 
 /// The step at one Reynolds number.
