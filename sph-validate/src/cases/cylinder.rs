@@ -54,10 +54,13 @@
 //! tU/D ∈ [35.9, 54.9]: mean C_D 1.531, C_L amplitude 0.864, St 0.210,
 //! against the grid's 1.493, 0.793, 0.209 (+2.5 %, +8.9 %, +0.5 %: within
 //! the paper-level tolerances 5 %, 10 %, 5 %, at half the paper's resolution);
-//! the fluid mass changed by +0.15 % (47 668 → 47 739 particles). It costs
-//! about an hour on 2 cores, four times the quick level's budget for every
-//! case, so the case stays a candidate: the quick level needs a faster
-//! solver or a shorter protocol.
+//! the fluid mass changed by +0.15 % (47 668 → 47 739 particles). With the
+//! present build that run costs 20–25 min on 2 cores (14 700 steps of
+//! 54 000 particles at the bench's 1.52–1.90 µs per particle-step on
+//! 2 threads, `bench --scenes cylinder20`, 2026-12-17), four to five times
+//! the 5 min that the other cases leave of the quick level's 15, so the case
+//! stays a candidate: the quick level needs a faster solver or a shorter
+//! protocol.
 //!
 //! The other reading of the paper's "Quintic" kernel, Wendland C2 at
 //! h = 1.5Δx (R = 3Δx, about 28 neighbours against the spline's 64), would
@@ -253,8 +256,8 @@ impl Sweep for Cylinder {
     }
 
     /// D/Δx = 10, 15 and 20: 20 is the coarsest that sheds as the grid does
-    /// (module doc), about an hour on 2 cores with the quintic spline and
-    /// the leapfrog to t U/D = 55; the paper's 40 would take about sixteen.
+    /// (module doc), 20–25 min on 2 cores with the quintic spline and the
+    /// leapfrog to t U/D = 55; the paper's 40 costs eight times that.
     fn default_resolutions(&self) -> Vec<usize> {
         vec![10, 15, 20]
     }
