@@ -165,7 +165,15 @@
 //! it back; c0 = 20 instead of 10 (Ma 0.05, twice the steps) gives x_r/S
 //! 6.66 (−16.7 %; profiles 9.4, 10.3, 15.0, 12.3 %) although the flux at
 //! the stations falls 7.7 % below the held one (the fluid mass 2.2 % below
-//! its start).
+//! its start). That is one instant of an unsteady flow (and an earlier
+//! build), though: three more diagnostics at S/10 (`sph-validate run` on the
+//! scene, snapshots every 100, x_r/S from each by the case's definition,
+//! 2026-12-17), c0 = 20, the time step halved at c0 = 10 (`cfl` 0.5) and
+//! the density diffusion doubled (δ = 0.2), give x_r/S 5.07, 5.71, 6.02,
+//! 6.15; 5.36, 5.85, 5.60, 6.40; and 5.67, 5.90, 6.07, 5.44 at t = 300, 400,
+//! 500, 600 (means 5.74, 5.80, 5.77) against the case's 5.40, 5.87, 5.67,
+//! 5.81 (5.69): none moves the mean by more than 2 %, so the shortfall is
+//! not compressibility, the time step's error or the density diffusion's.
 //!
 //! Tried and dropped (each at S/10; the history is in the repository's log):
 //! - guided outflows whose velocity evolves: fed unevenly by the fluid
