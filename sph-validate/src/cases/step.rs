@@ -174,6 +174,10 @@
 //! 500, 600 (means 5.74, 5.80, 5.77) against the case's 5.40, 5.87, 5.67,
 //! 5.81 (5.69): none moves the mean by more than 2 %, so the shortfall is
 //! not compressibility, the time step's error or the density diffusion's.
+//! The Monaghan–Gingold viscous operator instead of Morris's (the same
+//! series): 5.17, 6.02, 6.29, 6.10 (mean 5.90, +3.7 %), not it either.
+//! Without shifting there is no run to compare: a particle enters the top
+//! wall beside the inflow at step 178 (t = 13.1).
 //!
 //! Tried and dropped (each at S/10; the history is in the repository's log):
 //! - guided outflows whose velocity evolves: fed unevenly by the fluid
