@@ -1,17 +1,22 @@
 //! Neighbour search: a dense cell grid built by counting sort, and a flat
 //! (CSR) list of interacting pairs with their kernel values cached.
 //!
-//! The grid has cells of edge ≥ R/2 (R = κh), so the neighbours of a particle
-//! lie in the 5^D cells around its own ([`CELLS_PER_SUPPORT`]): in 2D the
-//! stencil covers 6.25R² for the πR² of the support, where cells of edge R
-//! would cover 9R², and 30 % fewer candidates are tested (measured: the
-//! candidate test was two thirds of the search). Cells are numbered row-major and
-//! filled by a counting sort, which also yields the permutation that sorts the
-//! particles by cell ([`CellGrid::order`]): applied to the particle arrays, it
-//! puts neighbours close together in memory. Axes may be periodic: a
-//! neighbouring cell across the period is visited with the image shift of its
-//! period, so each pair carries its minimum-image separation r_ij and no pass
-//! downstream ever needs to know about periodicity.
+//! The grid's cells are narrow along axis 0 (edge ≥ R/8, R = κh) and R/4
+//! along the other axes ([`CELLS_PER_SUPPORT_ALONG_ROWS`],
+//! [`CELLS_PER_SUPPORT_ACROSS_ROWS`]). Cells are numbered with axis 0
+//! fastest, so a row of cells along axis 0 is one contiguous run of the
+//! sorted particles, and a particle's stencil is trimmed to its support: the
+//! rows whose band lies within R of it, each scanned only over the cells that
+//! meet the chord of the support across that band
+//! ([`CellGrid::for_each_stencil_run`]). In 2D that tests about 1.25 candidates
+//! per neighbour, against 1.99 for the full 5 × 5 stencil of cells R/2 wide
+//! (6.25R² for the support's πR²) and 2.86 for 3 × 3 cells of edge R.
+//! Cells are filled by a counting sort, which also yields the permutation
+//! that sorts the particles by cell ([`CellGrid::order`]): applied to the
+//! particle arrays, it puts neighbours close together in memory. Axes may be
+//! periodic: a neighbouring cell across the period is visited with the image
+//! shift of its period, so each pair carries its minimum-image separation
+//! r_ij and no pass downstream ever needs to know about periodicity.
 //!
 //! The pair list is rebuilt at every rate evaluation; each pair stores
 //! r_ij = r_i − r_j, W_ij and ∇_i W_ij, so that the passes of an evaluation
@@ -97,9 +102,8 @@ pub enum GridError {
         /// Slot of the particle in the arrays.
         index: usize,
     },
-    /// A periodic axis is shorter than the stencil of
-    /// 2 [`CELLS_PER_SUPPORT`] + 1 cells of edge R/[`CELLS_PER_SUPPORT`]
-    /// (2.5R), so a particle would meet the same neighbour through two images.
+    /// A periodic axis is shorter than [`MIN_PERIOD`] kernel supports (2.5R),
+    /// so a particle could meet the same neighbour through two images.
     PeriodTooShort {
         /// The axis.
         axis: usize,
@@ -141,15 +145,38 @@ impl std::error::Error for GridError {}
 
 /// The most cells per particle the dense grid accepts before it reports
 /// [`GridError::TooManyCells`]: a channel flow needs about one cell per
-/// 4–10 particles, so 64 is only exceeded by a particle flying off.
-const MAX_CELLS_PER_PARTICLE: usize = 64;
+/// particle (cells of R/8 × R/4 with R = 4.5Δx hold 0.6 of one), so 256 is
+/// only exceeded by a particle flying off.
+const MAX_CELLS_PER_PARTICLE: usize = 256;
 
-/// Cells per kernel support R along each axis: the stencil reaches this many
-/// cells on either side of a particle's own.
-pub const CELLS_PER_SUPPORT: usize = 2;
+/// Cells per kernel support R along axis 0, the axis a stencil row runs
+/// along: the narrower the cells, the closer a row's scanned span is to the
+/// chord of the support it crosses (R/8: 1.25 candidates per neighbour in 2D
+/// with rows R/4 high, against 1.42 with cells R/4 wide and 1.52 with R/2).
+pub const CELLS_PER_SUPPORT_ALONG_ROWS: usize = 8;
 
-/// Cells of the stencil along each axis.
-const STENCIL_WIDTH: usize = 2 * CELLS_PER_SUPPORT + 1;
+/// Cells per kernel support R along every other axis: the rows' height.
+pub const CELLS_PER_SUPPORT_ACROSS_ROWS: usize = 4;
+
+/// The shortest period, in kernel supports, of a periodic axis. Above 2R
+/// no particle meets a neighbour through two images; 2.5R leaves the
+/// trimmed stencil (at most 2R/edge + 2 cells along a row, 2R/edge + 1
+/// rows) room to visit each cell of the period once.
+pub const MIN_PERIOD: f64 = 2.5;
+
+/// Slack, in cell edges, of the trimmed stencil's bounds: round-off in a
+/// particle's cell coordinate can then never drop a cell that holds a
+/// neighbour (it may add one, whose candidates fail the distance test).
+const CELL_SLACK: f64 = 1e-9;
+
+/// Cells per kernel support along axis `d`.
+const fn cells_per_support(d: usize) -> usize {
+    if d == 0 {
+        CELLS_PER_SUPPORT_ALONG_ROWS
+    } else {
+        CELLS_PER_SUPPORT_ACROSS_ROWS
+    }
+}
 
 /// A dense cell grid over the particles' bounding box (or the period, on
 /// periodic axes), filled by counting sort.
@@ -157,15 +184,23 @@ const STENCIL_WIDTH: usize = 2 * CELLS_PER_SUPPORT + 1;
 pub struct CellGrid<const D: usize> {
     lower: Vector<D>,
     cell_size: Vector<D>,
-    dims: Vec<usize>,
-    strides: Vec<usize>,
-    periodic: Vec<bool>,
+    /// The kernel support R the grid was built for.
+    radius: f64,
+    /// Rows of the stencil on either side of a particle's own along each
+    /// axis but 0: ⌈R / edge⌉.
+    reach: [usize; D],
+    dims: [usize; D],
+    strides: [usize; D],
+    periodic: [bool; D],
     period: Vector<D>,
     /// `cell_start[c]..cell_start[c + 1]` indexes `order` for cell c.
     cell_start: Vec<u32>,
     cell_of: Vec<u32>,
     /// Particle slots in cell order.
     order: Vec<u32>,
+    /// Whether the particle arrays are in cell order, so that `order` is
+    /// the identity ([`CellGrid::mark_sorted`]).
+    sorted: bool,
     scratch: Vec<u32>,
 }
 
@@ -174,21 +209,25 @@ impl<const D: usize> Default for CellGrid<D> {
         Self {
             lower: Vector::zeros(),
             cell_size: Vector::zeros(),
-            dims: Vec::new(),
-            strides: Vec::new(),
-            periodic: Vec::new(),
+            radius: 0.0,
+            reach: [0; D],
+            dims: [0; D],
+            strides: [0; D],
+            periodic: [false; D],
             period: Vector::zeros(),
             cell_start: Vec::new(),
             cell_of: Vec::new(),
             order: Vec::new(),
+            sorted: false,
             scratch: Vec::new(),
         }
     }
 }
 
 impl<const D: usize> CellGrid<D> {
-    /// Rebuilds the grid for `positions` with cells of edge at least
-    /// `radius` / [`CELLS_PER_SUPPORT`].
+    /// Rebuilds the grid for `positions` and the kernel support `radius`,
+    /// with cells of edge at least `radius` / [`CELLS_PER_SUPPORT_ALONG_ROWS`]
+    /// along axis 0 and `radius` / [`CELLS_PER_SUPPORT_ACROSS_ROWS`] along the others.
     pub fn build(
         &mut self,
         positions: &[Vector<D>],
@@ -196,6 +235,7 @@ impl<const D: usize> CellGrid<D> {
         periodicity: &Periodicity<D>,
     ) -> Result<(), GridError> {
         self.layout(positions, radius, periodicity)?;
+        self.sorted = false;
         self.cell_of.clear();
         self.cell_of.resize(positions.len(), 0);
         let lower = self.lower;
@@ -233,38 +273,39 @@ impl<const D: usize> CellGrid<D> {
             lo = lo.inf(x);
             hi = hi.sup(x);
         }
-        self.dims.clear();
-        self.periodic.clear();
+        self.radius = radius;
         for d in 0..D {
+            let per_support = cells_per_support(d) as f64;
             if periodicity.periodic[d] {
                 let period = periodicity.upper[d] - periodicity.lower[d];
-                let n = (period * CELLS_PER_SUPPORT as f64 / radius).floor() as usize;
-                if n < STENCIL_WIDTH {
+                if period < MIN_PERIOD * radius {
                     return Err(GridError::PeriodTooShort {
                         axis: d,
                         period,
                         radius,
                     });
                 }
+                let n = (period * per_support / radius).floor() as usize;
                 self.lower[d] = periodicity.lower[d];
                 self.cell_size[d] = period / n as f64;
                 self.period[d] = period;
-                self.dims.push(n);
-                self.periodic.push(true);
+                self.dims[d] = n;
+                self.periodic[d] = true;
             } else {
                 let (a, b) = if positions.is_empty() {
                     (0.0, 0.0)
                 } else {
                     (lo[d], hi[d])
                 };
-                let edge = radius / CELLS_PER_SUPPORT as f64;
+                let edge = radius / per_support;
                 let n = ((b - a) / edge).floor() as usize + 1;
                 self.lower[d] = a;
                 self.cell_size[d] = edge;
                 self.period[d] = 0.0;
-                self.dims.push(n);
-                self.periodic.push(false);
+                self.dims[d] = n;
+                self.periodic[d] = false;
             }
+            self.reach[d] = (radius / self.cell_size[d]).ceil() as usize;
         }
         let cells: usize = self.dims.iter().product();
         if cells > MAX_CELLS_PER_PARTICLE * positions.len().max(1024) {
@@ -274,10 +315,9 @@ impl<const D: usize> CellGrid<D> {
             });
         }
         // Axis 0 varies fastest.
-        self.strides.clear();
         let mut stride = 1;
         for d in 0..D {
-            self.strides.push(stride);
+            self.strides[d] = stride;
             stride *= self.dims[d];
         }
         Ok(())
@@ -326,57 +366,122 @@ impl<const D: usize> CellGrid<D> {
         for (k, slot) in order.iter_mut().enumerate() {
             *slot = k as u32;
         }
+        self.sorted = true;
     }
 
-    /// Calls `visit(range, shift)` for the cells around `cell` (including
-    /// it), with the range of `order` they hold and their periodic image
-    /// offset. Cells that follow each other along axis 0 with the same offset
-    /// are one contiguous run of `order` and are visited as one range (a
-    /// stencil row is one range unless it wraps a period), in the order of
-    /// the cells: axis 0 fastest.
+    /// Calls `visit(range, shift)` for the cells within the support R of a
+    /// particle at `x` in cell `cell`, with the range of `order` they hold
+    /// and their periodic image offset, in the order of the cells (axis 0
+    /// fastest).
+    ///
+    /// A row of cells along axis 0 is visited if its band (along the other
+    /// axes) lies within R of `x`, at gap g; along axis 0 only its cells that
+    /// meet the chord [x₀ − c, x₀ + c], c = √(R² − g²), and those form one
+    /// contiguous run of `order` (two or three where it wraps a period, one
+    /// per image). Every particle within R of `x` is in a visited cell.
     #[inline]
-    fn for_each_stencil_run(&self, cell: u32, mut visit: impl FnMut(std::ops::Range<usize>, &Vector<D>)) {
+    fn for_each_stencil_run(
+        &self,
+        x: &Vector<D>,
+        cell: u32,
+        mut visit: impl FnMut(std::ops::Range<usize>, &Vector<D>),
+    ) {
         let coord: [usize; D] = std::array::from_fn(|d| (cell as usize / self.strides[d]) % self.dims[d]);
-        'row: for o in 0..STENCIL_WIDTH.pow(D as u32 - 1) {
-            let mut row = 0;
-            let mut shift = Vector::<D>::zeros();
-            let mut code = o;
-            for d in 1..D {
-                let offset = (code % STENCIL_WIDTH) as isize - CELLS_PER_SUPPORT as isize;
-                code /= STENCIL_WIDTH;
-                match self.neighbour_cell(d, coord[d], offset) {
-                    Some((k, image)) => {
-                        row += k * self.strides[d];
-                        shift[d] = image;
-                    }
-                    None => continue 'row,
+        // Where x lies in its cell, in cell edges (clamped: a particle the
+        // grid clamped into an end cell is searched from that cell).
+        let within: [f64; D] = std::array::from_fn(|d| {
+            ((x[d] - self.lower[d]) / self.cell_size[d] - coord[d] as f64).clamp(0.0, 1.0)
+        });
+        let r2 = self.radius * self.radius;
+        // The row's offset along each axis but 0, counted like an odometer
+        // (axis 1 fastest); `offset[0]` is unused.
+        let mut offset: [isize; D] = std::array::from_fn(|d| -(self.reach[d] as isize));
+        loop {
+            if let Some(mut row) = self.row_within_support(&coord, &within, &offset, r2) {
+                let half_chord = (r2 - row.gap_squared).sqrt() / self.cell_size[0] + CELL_SLACK;
+                let centre = coord[0] as f64 + within[0];
+                let first = floor_to_isize(centre - half_chord);
+                let last = floor_to_isize(centre + half_chord);
+                self.visit_row_span(row.start, first, last, &mut row.shift, &mut visit);
+            }
+            let mut d = 1;
+            loop {
+                if d == D {
+                    return;
                 }
-            }
-            let mut run: Option<(usize, usize, f64)> = None;
-            let reach = CELLS_PER_SUPPORT as isize;
-            for offset in -reach..=reach {
-                let Some((k, image)) = self.neighbour_cell(0, coord[0], offset) else {
-                    continue;
-                };
-                let (first, last) = (self.cell_start[row + k], self.cell_start[row + k + 1]);
-                run = match run {
-                    Some((a, b, s)) if b == first as usize && s == image => Some((a, last as usize, s)),
-                    Some((a, b, s)) => {
-                        shift[0] = s;
-                        visit(a..b, &shift);
-                        Some((first as usize, last as usize, image))
-                    }
-                    None => Some((first as usize, last as usize, image)),
-                };
-            }
-            if let Some((a, b, s)) = run {
-                shift[0] = s;
-                visit(a..b, &shift);
+                offset[d] += 1;
+                if offset[d] <= self.reach[d] as isize {
+                    break;
+                }
+                offset[d] = -(self.reach[d] as isize);
+                d += 1;
             }
         }
     }
 
-    /// The cell `offset` (at most [`CELLS_PER_SUPPORT`]) away from cell coordinate `k` along
+    /// The row of cells `offset` away from cell `coord` along each axis but
+    /// 0, seen from the point `within` that cell; none if its band is R or
+    /// more away or it lies past a non-periodic end.
+    #[inline(always)]
+    fn row_within_support(
+        &self,
+        coord: &[usize; D],
+        within: &[f64; D],
+        offset: &[isize; D],
+        r2: f64,
+    ) -> Option<StencilRow<D>> {
+        let mut row = StencilRow {
+            start: 0,
+            shift: Vector::zeros(),
+            gap_squared: 0.0,
+        };
+        for d in 1..D {
+            let gap = band_gap(offset[d], within[d]) * self.cell_size[d];
+            row.gap_squared += gap * gap;
+            if row.gap_squared >= r2 {
+                return None;
+            }
+            let (k, image) = self.neighbour_cell(d, coord[d], offset[d])?;
+            row.start += k * self.strides[d];
+            row.shift[d] = image;
+        }
+        Some(row)
+    }
+
+    /// Visits the cells `first..=last` along axis 0 of the row starting at
+    /// flat index `row`: clipped to the grid, or on a periodic axis split
+    /// into the runs of each image, left to right.
+    #[inline(always)]
+    fn visit_row_span(
+        &self,
+        row: usize,
+        first: isize,
+        last: isize,
+        shift: &mut Vector<D>,
+        visit: &mut impl FnMut(std::ops::Range<usize>, &Vector<D>),
+    ) {
+        let n = self.dims[0] as isize;
+        let mut run = |a: isize, b: isize, image: f64| {
+            if a <= b {
+                let start = self.cell_start[row + a as usize] as usize;
+                let end = self.cell_start[row + b as usize + 1] as usize;
+                if start < end {
+                    shift[0] = image;
+                    visit(start..end, shift);
+                }
+            }
+        };
+        if self.periodic[0] {
+            let period = self.period[0];
+            run(first.max(-n) + n, last.min(-1) + n, -period);
+            run(first.max(0), last.min(n - 1), 0.0);
+            run(first.max(n) - n, last.min(2 * n - 1) - n, period);
+        } else {
+            run(first.max(0), last.min(n - 1), 0.0);
+        }
+    }
+
+    /// The cell `offset` (at most a period) away from cell coordinate `k` along
     /// axis `d`, with the periodic image offset to add to its positions; none
     /// past a non-periodic end.
     #[inline(always)]
@@ -393,6 +498,37 @@ impl<const D: usize> CellGrid<D> {
             Some(((k - n) as usize, self.period[d]))
         }
     }
+}
+
+/// ⌊v⌋ for |v| < 2^52, without the call to libm that `f64::floor`
+/// compiles to on x86-64 without SSE4.1 (a third of the stencil's set-up).
+#[inline(always)]
+fn floor_to_isize(v: f64) -> isize {
+    let toward_zero = v as isize;
+    toward_zero - ((toward_zero as f64) > v) as isize
+}
+
+/// A row of cells along axis 0 in a particle's stencil.
+struct StencilRow<const D: usize> {
+    /// Flat index of the row's cell at axis-0 coordinate 0.
+    start: usize,
+    /// Periodic image offset of the row's cells (axis 0's set per run).
+    shift: Vector<D>,
+    /// Squared gap between the row's band and the particle.
+    gap_squared: f64,
+}
+
+/// The gap, in cell edges, between a point `within` ∈ [0, 1] of its cell
+/// and the cell `offset` cells away along the same axis (0 for its own),
+/// less [`CELL_SLACK`].
+#[inline(always)]
+fn band_gap(offset: isize, within: f64) -> f64 {
+    let gap = match offset {
+        0 => 0.0,
+        o if o > 0 => o as f64 - within,
+        o => (-o - 1) as f64 + within,
+    };
+    (gap - CELL_SLACK).max(0.0)
 }
 
 /// One interacting pair (i, j) as seen from particle i.
@@ -437,7 +573,6 @@ impl<const D: usize> Pair<D> {
 struct Candidate<const D: usize> {
     j: u32,
     r_ij: Vector<D>,
-    distance_squared: f64,
 }
 
 impl<const D: usize> Default for Candidate<D> {
@@ -445,7 +580,6 @@ impl<const D: usize> Default for Candidate<D> {
         Self {
             j: 0,
             r_ij: Vector::zeros(),
-            distance_squared: 0.0,
         }
     }
 }
@@ -496,22 +630,24 @@ impl<const D: usize> PairFormer<D> {
         } = self;
         let x_i = positions[i];
         let mut n = 0;
-        grid.for_each_stencil_run(grid.cell_of[i], |range, shift| {
-            let slots = &grid.order[range];
-            if candidates.len() < n + slots.len() {
-                candidates.resize(n + slots.len(), Candidate::default());
+        grid.for_each_stencil_run(&x_i, grid.cell_of[i], |range, shift| {
+            if candidates.len() < n + range.len() {
+                candidates.resize(n + range.len(), Candidate::default());
             }
-            for &j in slots {
-                let r_ij = x_i - (positions[j as usize] + shift);
-                let distance_squared = r_ij.norm_squared();
-                candidates[n] = Candidate {
-                    j,
-                    r_ij,
-                    distance_squared,
-                };
-                // `&`, not `&&`: both tests evaluated, so no branch.
-                n += ((distance_squared < r2) & (j as usize != i)) as usize;
-            }
+            let centre = Centre {
+                i,
+                x_i,
+                shift: *shift,
+                r2,
+            };
+            n = if grid.sorted {
+                // Slot k holds the k-th particle in cell order: no lookup.
+                let slots = (range.start as u32..range.end as u32).zip(&positions[range]);
+                centre.pack(slots, candidates, n)
+            } else {
+                let slots = grid.order[range].iter().map(|&j| (j, &positions[j as usize]));
+                centre.pack(slots, candidates, n)
+            };
         });
         kernel_values.evaluate(&candidates[..n], kernel);
         let values = kernel_values.value.iter().zip(&kernel_values.gradient_factor);
@@ -526,6 +662,36 @@ impl<const D: usize> PairFormer<D> {
                     r_ij: c.r_ij,
                 }),
         );
+    }
+}
+
+/// Particle i seen from one run of its stencil, whose positions take `shift`.
+struct Centre<const D: usize> {
+    i: usize,
+    x_i: Vector<D>,
+    shift: Vector<D>,
+    /// R².
+    r2: f64,
+}
+
+impl<const D: usize> Centre<D> {
+    /// Writes every `(j, x_j)` of `slots` to `candidates` from index `n` on,
+    /// advancing past those within R of i (other than i itself), and
+    /// returns the new count.
+    #[inline(always)]
+    fn pack<'a>(
+        &self,
+        slots: impl Iterator<Item = (u32, &'a Vector<D>)>,
+        candidates: &mut [Candidate<D>],
+        mut n: usize,
+    ) -> usize {
+        for (j, x_j) in slots {
+            let r_ij = self.x_i - (x_j + self.shift);
+            candidates[n] = Candidate { j, r_ij };
+            // `&`, not `&&`: both tests evaluated, so no branch.
+            n += ((r_ij.norm_squared() < self.r2) & (j as usize != self.i)) as usize;
+        }
+        n
     }
 }
 
@@ -548,8 +714,7 @@ impl KernelValues {
     ) {
         let n = candidates.len();
         self.distance.clear();
-        self.distance
-            .extend(candidates.iter().map(|c| c.distance_squared.sqrt()));
+        self.distance.extend(candidates.iter().map(|c| c.r_ij.norm()));
         self.value.resize(n, 0.0);
         self.gradient_factor.resize(n, 0.0);
         for ((r, w), g) in self
@@ -579,7 +744,7 @@ const BLOCK: usize = 256;
 
 impl<const D: usize> NeighbourList<D> {
     /// Rebuilds the list for `positions` from a grid built on the same
-    /// positions with cells of edge ≥ R/[`CELLS_PER_SUPPORT`].
+    /// positions ([`CellGrid::build`]).
     pub fn build<K: Kernel>(
         &mut self,
         grid: &CellGrid<D>,
@@ -786,7 +951,7 @@ pub struct PairStream<const D: usize> {
 impl<const D: usize> PairStream<D> {
     /// Calls `visit(i, pairs of i, &mut first[i], &mut second[i])` for every
     /// particle `i` where `wanted(i)`, with a grid built on the same
-    /// `positions` with cells of edge ≥ R/[`CELLS_PER_SUPPORT`]; both outputs
+    /// `positions` ([`CellGrid::build`]); both outputs
     /// have one entry per particle (through [`FormedPairs`], a [`PairSource`]).
     #[allow(clippy::too_many_arguments)]
     pub fn for_each_into_two<K: Kernel, A: Send, B: Send>(
@@ -845,12 +1010,26 @@ mod tests {
             .collect()
     }
 
+    /// Checks the list on `x` as given and on `x` sorted by cell (where the
+    /// stencil reads the positions without the grid's order).
     fn check_against_brute_force<const D: usize>(x: &[Vector<D>], h: f64, p: &Periodicity<D>) {
         let kernel = ScaledKernel::<WendlandC2, D>::new(h);
         let mut grid = CellGrid::default();
         grid.build(x, kernel.radius(), p).unwrap();
+        check_list_against_brute_force(x, &grid, &kernel, p);
+        let sorted: Vec<Vector<D>> = grid.order().iter().map(|&k| x[k as usize]).collect();
+        grid.mark_sorted();
+        check_list_against_brute_force(&sorted, &grid, &kernel, p);
+    }
+
+    fn check_list_against_brute_force<const D: usize>(
+        x: &[Vector<D>],
+        grid: &CellGrid<D>,
+        kernel: &ScaledKernel<WendlandC2, D>,
+        p: &Periodicity<D>,
+    ) {
         let mut list = NeighbourList::default();
-        list.build(&grid, x, &kernel);
+        list.build(grid, x, kernel);
         let expected = brute_force(x, kernel.radius(), p);
         let mut total = 0;
         for (i, exp) in expected.iter().enumerate() {
@@ -913,6 +1092,47 @@ mod tests {
         let x3 = random_points::<3>(700, 1.0, 6);
         let all3 = Periodicity::all(Vector::<3>::zeros(), Vector::<3>::repeat(1.0));
         check_against_brute_force(&x3, 0.07, &all3);
+    }
+
+    fn lattice(n: usize, dx: f64) -> Vec<Vector<2>> {
+        (0..n * n)
+            .map(|k| Vector::<2>::new((k % n) as f64 * dx, (k / n) as f64 * dx))
+            .collect()
+    }
+
+    #[test]
+    fn matches_brute_force_on_a_lattice_on_the_cell_edges() {
+        // R = 4Δx: every lattice line is a cell edge (R/4 across the rows,
+        // R/8 along them) and many neighbours lie exactly R/4, R/2, ... away.
+        let x = lattice(30, 0.01);
+        check_against_brute_force(&x, 0.02, &Periodicity::none());
+        // Periodic, R = 3.99Δx: the period's 60 × 30 cells still have their
+        // edges on the lattice lines, and no neighbour lies at R itself, where
+        // the two ways of forming a minimum image could round apart.
+        let period = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(0.3));
+        check_against_brute_force(&x, 0.01995, &period);
+    }
+
+    #[test]
+    fn the_trimmed_stencil_tests_few_more_candidates_than_neighbours() {
+        // The quintic spline's support at h = 1.5Δx, R = 4.5Δx: about 64
+        // neighbours, 1.25 candidates each by the module doc's estimate
+        // (the full 5 × 5 stencil of cells R/2 would test 1.99).
+        let dx = 0.01;
+        let x = lattice(60, dx);
+        let radius = 4.5 * dx;
+        let mut grid = CellGrid::default();
+        grid.build(&x, radius, &Periodicity::none()).unwrap();
+        let (mut candidates, mut neighbours) = (0, 0);
+        for (i, x_i) in x.iter().enumerate() {
+            let interior = x_i.iter().all(|&c| (0.1..=0.49).contains(&c));
+            if interior {
+                grid.for_each_stencil_run(x_i, grid.cell_of[i], |range, _| candidates += range.len());
+                neighbours += x.iter().filter(|x_j| (*x_j - x_i).norm() < radius).count();
+            }
+        }
+        let ratio = candidates as f64 / neighbours as f64;
+        assert!((1.0..1.4).contains(&ratio), "{ratio} candidates per neighbour");
     }
 
     #[test]
@@ -995,6 +1215,23 @@ mod tests {
             .build(&far, 0.01, &Periodicity::none())
             .unwrap_err();
         assert_eq!(err, GridError::NonFinitePosition { index: 3 });
+    }
+
+    #[test]
+    fn floor_to_isize_is_floor() {
+        for v in [
+            -2.5,
+            -2.0,
+            -1e-300,
+            -0.0,
+            0.0,
+            0.3,
+            1.0,
+            7.999_999_999,
+            1e15 + 0.5,
+        ] {
+            assert_eq!(floor_to_isize(v), v.floor() as isize, "⌊{v}⌋");
+        }
     }
 
     #[test]

@@ -285,6 +285,14 @@ impl<const D: usize> Particles<D> {
         gather(id, &mut scratch.ids, order);
     }
 
+    /// V_i = m_i/ρ_i of every particle, into `out`: the neighbour volume of
+    /// the SPH sums (Eq. 3, and the renormalization matrix of the δ⁺ terms),
+    /// formed once per rate evaluation so that no pass divides per pair.
+    pub fn volumes_into(&self, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.mass.iter().zip(&self.density).map(|(m, rho)| m / rho));
+    }
+
     /// Number of particles of the given kind.
     pub fn count(&self, kind: ParticleKind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()

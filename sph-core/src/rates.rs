@@ -107,8 +107,10 @@ impl Terms {
 /// shifted particles, and only when the terms ask for them. The pairs come
 /// from a stored list or are formed on the fly ([`PairSource`]): the same
 /// sums in the same order, so the same rates bit for bit.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate_rates<const D: usize>(
     particles: &Particles<D>,
+    volume: &[f64],
     pairs: impl PairSource<D>,
     renormalised: &[Renormalised<D>],
     constants: &RateConstants<D>,
@@ -125,6 +127,7 @@ pub fn evaluate_rates<const D: usize>(
     }
     let run = Pass {
         particles,
+        volume,
         renormalised,
         constants,
     };
@@ -162,6 +165,7 @@ impl<const D: usize> ShiftSink<D> for () {
 /// The inputs of one pass, shared by its monomorphized variants.
 struct Pass<'a, const D: usize> {
     particles: &'a Particles<D>,
+    volume: &'a [f64],
     renormalised: &'a [Renormalised<D>],
     constants: &'a RateConstants<D>,
 }
@@ -223,7 +227,7 @@ impl<const D: usize> Pass<'_, D> {
         for pair in pairs {
             let j = pair.j as usize;
             let rho_j = x_rho[j];
-            let v_j = x_m[j] / rho_j;
+            let v_j = self.volume[j];
             let grad_w = pair.grad_w();
             let grad_v = grad_w * v_j;
             let u_ji = x_u[j] - u_i;

@@ -49,6 +49,7 @@ impl<const D: usize> Default for Renormalised<D> {
 /// Returns the number of particles whose L_i fell back to the identity.
 pub fn renormalise<const D: usize>(
     particles: &Particles<D>,
+    volume: &[f64],
     mut pairs: impl PairSource<D>,
     min_determinant: f64,
     out: &mut Vec<Renormalised<D>>,
@@ -60,7 +61,7 @@ pub fn renormalise<const D: usize>(
         &particles.position,
         out,
         |i| kind[i].is_integrated(),
-        |i, pairs, o| *o = renormalised(particles, i, pairs, min_determinant),
+        |i, pairs, o| *o = renormalised(particles, volume, i, pairs, min_determinant),
     );
     out.iter().filter(|o| o.fell_back).count()
 }
@@ -69,18 +70,18 @@ pub fn renormalise<const D: usize>(
 #[inline(always)]
 fn renormalised<const D: usize>(
     particles: &Particles<D>,
+    volume: &[f64],
     i: usize,
     pairs: &[Pair<D>],
     min_determinant: f64,
 ) -> Renormalised<D> {
-    let (mass, density) = (&particles.mass, &particles.density);
+    let density = &particles.density;
     let mut m = Matrix::<D>::zeros();
     let mut raw_density_gradient = Vector::<D>::zeros();
     let mut kernel_gradient_sum = Vector::<D>::zeros();
     for p in pairs {
         let j = p.j as usize;
-        let v_j = mass[j] / density[j];
-        let g = p.grad_w() * v_j;
+        let g = p.grad_w() * volume[j];
         // r_ji = −r_ij.
         m -= g * p.r_ij.transpose();
         raw_density_gradient += g * (density[j] - density[i]);
@@ -106,6 +107,12 @@ fn renormalised<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn volumes_of(p: &Particles<2>) -> Vec<f64> {
+        let mut v = Vec::new();
+        p.volumes_into(&mut v);
+        v
+    }
     use crate::kernel::{ScaledKernel, WendlandC2};
     use crate::neighbours::{NeighbourList, Periodicity};
     use crate::particles::{Particle, ParticleKind};
@@ -145,7 +152,7 @@ mod tests {
         let kernel = ScaledKernel::<WendlandC2, 2>::new(2.0 / 30.0);
         let list = NeighbourList::for_positions(&p.position, &kernel, &Periodicity::none()).unwrap();
         let mut out = Vec::new();
-        let fallbacks = renormalise(&p, &list, 1e-6, &mut out);
+        let fallbacks = renormalise(&p, &volumes_of(&p), &list, 1e-6, &mut out);
         assert_eq!(fallbacks, 0);
         for (i, o) in out.iter().enumerate() {
             let err = (o.density_gradient - g).norm() / g.norm();
@@ -159,7 +166,7 @@ mod tests {
         let kernel = ScaledKernel::<WendlandC2, 2>::new(2.0 / 30.0);
         let list = NeighbourList::for_positions(&p.position, &kernel, &Periodicity::none()).unwrap();
         let mut out = Vec::new();
-        renormalise(&p, &list, 0.1, &mut out);
+        renormalise(&p, &volumes_of(&p), &list, 0.1, &mut out);
         for (i, o) in out.iter().enumerate() {
             let x = p.position[i];
             let edge_distance = x.x.min(x.y).min(1.0 - x.x).min(1.0 - x.y);

@@ -183,6 +183,8 @@ pub struct Simulation<const D: usize> {
     stream: PairStream<D>,
     permutation: PermutationScratch<D>,
     renormalised: Vec<Renormalised<D>>,
+    /// V_i = m_i/ρ_i at the current evaluation ([`Particles::volumes_into`]).
+    volume: Vec<f64>,
     surface: Vec<SurfaceClass>,
     rates: Vec<Rates<D>>,
     shift_sums: Vec<ShiftSums<D>>,
@@ -252,6 +254,7 @@ impl<const D: usize> Simulation<D> {
             stream: PairStream::default(),
             permutation: PermutationScratch::default(),
             renormalised: Vec::new(),
+            volume: Vec::new(),
             surface: Vec::new(),
             rates: Vec::new(),
             shift_sums: Vec::new(),
@@ -583,8 +586,10 @@ impl<const D: usize> Simulation<D> {
             shifting: terms.shifting && self.parameters.shifting.enabled,
             ..terms
         };
-        let (particles, grid, min_determinant) = (
+        self.particles.volumes_into(&mut self.volume);
+        let (particles, volume, grid, min_determinant) = (
             &self.particles,
+            &self.volume,
             &self.grid,
             self.parameters.min_renormalisation_determinant,
         );
@@ -598,10 +603,11 @@ impl<const D: usize> Simulation<D> {
                     kernel: &kernel,
                     stream: &mut self.stream,
                 };
-                renormalise(particles, pairs, min_determinant, &mut self.renormalised)
+                renormalise(particles, volume, pairs, min_determinant, &mut self.renormalised)
             } else {
                 renormalise(
                     particles,
+                    volume,
                     &self.neighbours,
                     min_determinant,
                     &mut self.renormalised,
@@ -628,10 +634,28 @@ impl<const D: usize> Simulation<D> {
                     kernel: &kernel,
                     stream: &mut self.stream,
                 };
-                evaluate_rates(particles, pairs, renormalised, &constants, terms, rates, shift);
+                evaluate_rates(
+                    particles,
+                    volume,
+                    pairs,
+                    renormalised,
+                    &constants,
+                    terms,
+                    rates,
+                    shift,
+                );
             } else {
                 let list = &self.neighbours;
-                evaluate_rates(particles, list, renormalised, &constants, terms, rates, shift);
+                evaluate_rates(
+                    particles,
+                    volume,
+                    list,
+                    renormalised,
+                    &constants,
+                    terms,
+                    rates,
+                    shift,
+                );
             }
         });
         let (boundaries, particles, rates, timers) = (

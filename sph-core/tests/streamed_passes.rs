@@ -45,13 +45,15 @@ fn streamed_passes_equal_the_stored_lists_bit_for_bit() {
     };
     let (mut renormalised, mut streamed_renormalised) = (Vec::new(), Vec::new());
     let mut stream = PairStream::default();
-    let fallbacks = renormalise(&particles, &list, 1e-3, &mut renormalised);
+    let mut volume = Vec::new();
+    particles.volumes_into(&mut volume);
+    let fallbacks = renormalise(&particles, &volume, &list, 1e-3, &mut renormalised);
     let pairs = FormedPairs {
         grid: &grid,
         kernel: &kernel,
         stream: &mut stream,
     };
-    let streamed_fallbacks = renormalise(&particles, pairs, 1e-3, &mut streamed_renormalised);
+    let streamed_fallbacks = renormalise(&particles, &volume, pairs, 1e-3, &mut streamed_renormalised);
     assert_eq!(fallbacks, streamed_fallbacks);
     assert_eq!(renormalised, streamed_renormalised);
     let walls = particles
@@ -64,6 +66,7 @@ fn streamed_passes_equal_the_stored_lists_bit_for_bit() {
         let (mut stored, mut stored_shift) = (Vec::new(), Vec::new());
         evaluate_rates(
             &particles,
+            &volume,
             &list,
             &renormalised,
             &constants,
@@ -81,6 +84,7 @@ fn streamed_passes_equal_the_stored_lists_bit_for_bit() {
             };
             evaluate_rates(
                 &particles,
+                &volume,
                 pairs,
                 &renormalised,
                 &constants,

@@ -254,7 +254,11 @@ const QUICK_SPACING: f64 = STEP / 10.0;
 /// t ≈ 1250 to the end at t = 3000 (it declines after, module doc) and these
 /// errors fall at about second order to S/15; the finer runs still move at
 /// t = 3000 (module doc). The mass error the paper level's 2 %
-/// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25).
+/// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25). With the
+/// trimmed stencil of `sph_core::neighbours`, whose particle order changes
+/// the sums at round-off, the gate's S/10 run reads x_r/S 11.7 % short,
+/// profiles 5.8–6.2 %, mass error 0.22 % (2026-12-17): how far round-off
+/// alone moves this case's numbers.
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.16,
@@ -273,6 +277,11 @@ const RE100_QUICK: Settings = Settings {
 /// fall at about order 0.6 (x_r/S 25.5 → 20.1 % short from S/10 to S/15),
 /// which would leave some 14 % at the paper's resolution: the paper level's
 /// 5 % is not met (module doc), and this level only guards what S/10 gives.
+/// With the trimmed stencil of `sph_core::neighbours` (the sums reordered at
+/// round-off) the gate's run reads x_r/S 6.36 (−20.5 %), profiles 8.9, 8.8,
+/// 13.3 and 12.2 %, mass error 0.70 %, Re of the flux 377.9 (2026-12-17):
+/// the unsteady S/10 flow caught at another phase, still inside, the
+/// profile at x/S = 4.80 by 0.7 % of the reference maximum.
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.33,
