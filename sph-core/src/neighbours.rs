@@ -1,14 +1,14 @@
 //! Neighbour search: a dense cell grid built by counting sort, and a flat
 //! (CSR) list of interacting pairs with their kernel values cached.
 //!
-//! The grid's cells are narrow along axis 0 (edge ≥ R/8, R = κh) and R/4
+//! The grid's cells are narrow along axis 0 (edge ≥ R/16, R = κh) and R/2
 //! along the other axes ([`CELLS_PER_SUPPORT_ALONG_ROWS`],
 //! [`CELLS_PER_SUPPORT_ACROSS_ROWS`]). Cells are numbered with axis 0
 //! fastest, so a row of cells along axis 0 is one contiguous run of the
 //! sorted particles, and a particle's stencil is trimmed to its support: the
 //! rows whose band lies within R of it, each scanned only over the cells that
 //! meet the chord of the support across that band
-//! ([`CellGrid::for_each_stencil_run`]). In 2D that tests about 1.25 candidates
+//! ([`CellGrid::for_each_stencil_run`]). In 2D that tests about 1.37 candidates
 //! per neighbour, against 1.99 for the full 5 × 5 stencil of cells R/2 wide
 //! (6.25R² for the support's πR²) and 2.86 for 3 × 3 cells of edge R.
 //! Cells are filled by a counting sort, which also yields the permutation
@@ -145,18 +145,25 @@ impl std::error::Error for GridError {}
 
 /// The most cells per particle the dense grid accepts before it reports
 /// [`GridError::TooManyCells`]: a channel flow needs about one cell per
-/// particle (cells of R/8 × R/4 with R = 4.5Δx hold 0.6 of one), so 256 is
+/// particle (cells of R/16 × R/2 with R = 4.5Δx hold 0.6 of one), so 256 is
 /// only exceeded by a particle flying off.
 const MAX_CELLS_PER_PARTICLE: usize = 256;
 
 /// Cells per kernel support R along axis 0, the axis a stencil row runs
 /// along: the narrower the cells, the closer a row's scanned span is to the
-/// chord of the support it crosses (R/8: 1.25 candidates per neighbour in 2D
-/// with rows R/4 high, against 1.42 with cells R/4 wide and 1.52 with R/2).
-pub const CELLS_PER_SUPPORT_ALONG_ROWS: usize = 8;
+/// chord of the support it crosses (in 2D with rows R/2 high, 1.37
+/// candidates per neighbour at R/16, 1.42 at R/8, 1.52 at R/4).
+pub const CELLS_PER_SUPPORT_ALONG_ROWS: usize = 16;
 
 /// Cells per kernel support R along every other axis: the rows' height.
-pub const CELLS_PER_SUPPORT_ACROSS_ROWS: usize = 4;
+/// Lower rows trim the stencil closer to the support (1.25 candidates per
+/// neighbour with rows R/4 high and cells R/8 wide) but cost more rows
+/// per particle. Measured on the cylinder at D/Δx = 20 (`bench`, 1 thread,
+/// 6–8 interleaved runs of each build, the fastest, as the machine's other
+/// loads only slow a run down; µs per particle-step): R/16 × R/2 2.49–2.53
+/// (two rounds), R/32 × R/2 2.57, R/8 × R/2 2.57–2.62, R/8 × R/4 2.82–2.84,
+/// the full stencil of cells R/2 2.67–2.78.
+pub const CELLS_PER_SUPPORT_ACROSS_ROWS: usize = 2;
 
 /// The shortest period, in kernel supports, of a periodic axis. Above 2R
 /// no particle meets a neighbour through two images; 2.5R leaves the
@@ -1102,12 +1109,13 @@ mod tests {
 
     #[test]
     fn matches_brute_force_on_a_lattice_on_the_cell_edges() {
-        // R = 4Δx: every lattice line is a cell edge (R/4 across the rows,
-        // R/8 along them) and many neighbours lie exactly R/4, R/2, ... away.
+        // R = 4Δx: every lattice line along the rows and every other one
+        // across them is a cell edge (R/16 along the rows, R/2 across), and
+        // many neighbours lie exactly R/4, R/2, ... away.
         let x = lattice(30, 0.01);
         check_against_brute_force(&x, 0.02, &Periodicity::none());
-        // Periodic, R = 3.99Δx: the period's 60 × 30 cells still have their
-        // edges on the lattice lines, and no neighbour lies at R itself, where
+        // Periodic, R = 3.99Δx: the period's 120 × 15 cells still have their
+        // edges on lattice lines, and no neighbour lies at R itself, where
         // the two ways of forming a minimum image could round apart.
         let period = Periodicity::all(Vector::<2>::zeros(), Vector::<2>::repeat(0.3));
         check_against_brute_force(&x, 0.01995, &period);
@@ -1116,7 +1124,7 @@ mod tests {
     #[test]
     fn the_trimmed_stencil_tests_few_more_candidates_than_neighbours() {
         // The quintic spline's support at h = 1.5Δx, R = 4.5Δx: about 64
-        // neighbours, 1.25 candidates each by the module doc's estimate
+        // neighbours, 1.37 candidates each by the module doc's estimate
         // (the full 5 × 5 stencil of cells R/2 would test 1.99).
         let dx = 0.01;
         let x = lattice(60, dx);
@@ -1132,7 +1140,7 @@ mod tests {
             }
         }
         let ratio = candidates as f64 / neighbours as f64;
-        assert!((1.0..1.4).contains(&ratio), "{ratio} candidates per neighbour");
+        assert!((1.0..1.5).contains(&ratio), "{ratio} candidates per neighbour");
     }
 
     #[test]

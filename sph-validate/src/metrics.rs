@@ -39,6 +39,22 @@ pub fn relative_change(now: f64, start: f64) -> f64 {
     (now / start - 1.0).abs()
 }
 
+/// The time average of `values` (sampled at increasing `times`) over
+/// [from, to], by the trapezoidal rule over the samples inside it; none if
+/// fewer than two samples lie inside.
+pub fn interval_mean(times: &[f64], values: &[f64], from: f64, to: f64) -> Option<f64> {
+    let inside: Vec<usize> = (0..times.len())
+        .filter(|&k| times[k] >= from && times[k] <= to)
+        .collect();
+    let (mut integral, mut span) = (0.0, 0.0);
+    for pair in inside.windows(2) {
+        let (a, b) = (pair[0], pair[1]);
+        integral += 0.5 * (values[a] + values[b]) * (times[b] - times[a]);
+        span += times[b] - times[a];
+    }
+    (span > 0.0).then(|| integral / span)
+}
+
 /// The periodic state of a shedding body from its force coefficients.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shedding {
@@ -117,12 +133,6 @@ pub fn shedding(
     let inside: Vec<usize> = (0..t.len())
         .filter(|&k| t[k] >= window.0 && t[k] <= window.1)
         .collect();
-    let mut weighted = (0.0, 0.0);
-    for pair in inside.windows(2) {
-        let (a, b) = (pair[0], pair[1]);
-        weighted.0 += 0.5 * (cd[a] + cd[b]) * (t[b] - t[a]);
-        weighted.1 += t[b] - t[a];
-    }
     let (lo, hi) = inside
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &k| {
@@ -130,7 +140,7 @@ pub fn shedding(
         });
     let periods = crossings.len() - 1;
     Ok(Shedding {
-        drag_mean: weighted.0 / weighted.1,
+        drag_mean: interval_mean(t, cd, window.0, window.1).expect("two crossings span samples"),
         lift_amplitude: 0.5 * (hi - lo),
         frequency: periods as f64 / (window.1 - window.0),
         periods,
@@ -170,6 +180,15 @@ pub fn reattachment(xs: &[f64], u: &[f64], bridge: f64) -> Option<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn interval_mean_averages_a_linear_signal_exactly_and_needs_two_samples() {
+        let t: Vec<f64> = (0..=100).map(|k| 0.1 * k as f64).collect();
+        let v: Vec<f64> = t.iter().map(|t| 3.0 + 2.0 * t).collect();
+        let mean = interval_mean(&t, &v, 2.0, 6.0).unwrap();
+        assert!((mean - (3.0 + 2.0 * 4.0)).abs() < 1e-12, "{mean}");
+        assert_eq!(interval_mean(&t, &v, 2.01, 2.05), None);
+    }
 
     #[test]
     fn reattachment_is_the_end_of_the_longest_reversed_run() {

@@ -130,6 +130,7 @@ pub fn all_cases() -> Vec<&'static dyn Case> {
         &cases::taylor_green::CASE,
         &cases::open_channel::RE10,
         &cases::open_channel::RE100,
+        &cases::cylinder::CASE,
         &cases::step::RE100,
         &cases::step::RE389,
     ]
@@ -138,7 +139,7 @@ pub fn all_cases() -> Vec<&'static dyn Case> {
 /// Cases written but not yet in the gate, run by `all --candidates`: what
 /// stops each is in its module doc.
 pub fn candidate_cases() -> Vec<&'static dyn Case> {
-    vec![&cases::cylinder::CASE]
+    vec![]
 }
 
 /// The cases (the candidates instead with `candidates`) whose name contains

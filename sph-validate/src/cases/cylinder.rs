@@ -8,7 +8,28 @@
 //! solution (OpenFOAM, mesh M2; reference-data). The grid run's shedding
 //! was triggered by a spin pulse, so only the periodic state is compared.
 //!
-//! A candidate (`registry::candidate_cases`), not yet in the gate. The fluid
+//! Decision (the quick level): the shedding is reached only at D/Δx ≥ 15
+//! and after t U/D ≈ 35 (below), 10–25 min on 2 cores, more than the quick
+//! level's budget leaves; the quick level therefore compares the start-up
+//! instead, the mean C_D over t U/D ∈ [5, 10] while the wake grows
+//! attached and symmetric, with the grid history's mean over the same
+//! interval (its spin pulse at t U/D = 2–3 moves its lift, not yet its
+//! drag: its C_L stays below 0.1 until t U/D = 8). The paper level compares
+//! the shedding ([`QUICK`], [`PAPER`]).
+//!
+//! Measured at D/Δx = 12 and 15 (`sph-validate run` on the scene to
+//! t U/D = 55, one thread each, the build before the trimmed stencil of
+//! `sph_core::neighbours`; statistics by `metrics::shedding` from
+//! t U/D = 30 on `force_wall_2.csv`): D/Δx = 12 (20 506 particles,
+//! 8 801 steps) does not shed periodically: mean C_D 1.035 (−30.7 %
+//! against the grid's 1.493), C_L amplitude 0.39 (−51 %), and upward C_L
+//! crossings at irregular intervals (0.2–2.8 D/U apart, "St" 0.67).
+//! D/Δx = 15 (30 410 particles, 11 000 steps) sheds, irregularly: mean C_D
+//! 1.347 (−9.8 %), C_L amplitude 0.676 (−14.7 %), St 0.257 (+23 %) over six
+//! periods in t U/D ∈ [30.7, 54.1] (crossings 30.7, 35.6, 38.3, 40.0, 44.8,
+//! 49.3, 54.1); its fluid count 30 410 → 30 439.
+//!
+//! The fluid
 //! takes the inflow's ramp as a start acceleration (`StartAcceleration`);
 //! without it the ramp rang the channel's plane acoustic mode (C_D between
 //! −1.5 and 3.8 through tU/D = 3, the mean pressure up to 7 p∞).
@@ -55,12 +76,11 @@
 //! against the grid's 1.493, 0.793, 0.209 (+2.5 %, +8.9 %, +0.5 %: within
 //! the paper-level tolerances 5 %, 10 %, 5 %, at half the paper's resolution);
 //! the fluid mass changed by +0.15 % (47 668 → 47 739 particles). With the
-//! present build that run costs 20–25 min on 2 cores (14 700 steps of
+//! build of 2026-12-17 that run costs 20–25 min on 2 cores (14 700 steps of
 //! 54 000 particles at the bench's 1.52–1.90 µs per particle-step on
-//! 2 threads, `bench --scenes cylinder20`, 2026-12-17), four to five times
-//! the 5 min that the other cases leave of the quick level's 15, so the case
-//! stays a candidate: the quick level needs a faster solver or a shorter
-//! protocol.
+//! 2 threads, `bench --scenes cylinder20`), four to five times the 5 min
+//! that the other cases leave of the quick level's 15: hence the quick
+//! level's start-up protocol.
 //!
 //! The other reading of the paper's "Quintic" kernel, Wendland C2 at
 //! h = 1.5Δx (R = 3Δx, about 28 neighbours against the spline's 64), would
@@ -77,7 +97,7 @@
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::metrics::{self, shedding};
+use crate::metrics::{self, interval_mean, shedding};
 use crate::registry::{Case, Check, Cost, Level, Outcome};
 use crate::sweep::{Numerics, Sweep};
 use plotters::prelude::SeriesLabelPosition;
@@ -99,13 +119,34 @@ struct Settings {
     across: usize,
     /// End of the run, t U/D.
     end: f64,
-    /// Start of the statistics window, t U/D.
-    window_start: f64,
-    /// Relative tolerances on mean C_D, C_L amplitude and St.
-    drag: f64,
-    lift: f64,
-    strouhal: f64,
+    /// What the run is compared with.
+    protocol: Protocol,
 }
+
+/// What a level compares with the grid solution (mesh M2).
+#[derive(Debug, Clone, Copy)]
+enum Protocol {
+    /// The start-up: the mean C_D over t U/D ∈ `window`, while the wake
+    /// grows attached and symmetric, against the grid history's mean over
+    /// the same interval, within the relative tolerance `drag`.
+    StartUp { window: (f64, f64), drag: f64 },
+    /// The periodic state from t U/D = `from`: mean C_D, C_L amplitude and
+    /// St against the grid's statistics, within these relative tolerances.
+    Shedding {
+        from: f64,
+        drag: f64,
+        lift: f64,
+        strouhal: f64,
+    },
+}
+
+/// Start (t U/D) of the paper level's shedding statistics, and the sweep's:
+/// the grid's C_L peaks are within 6 % of their final 0.793 from there
+/// (0.751 over t U/D ∈ [30, 31]).
+const SHEDDING_FROM: f64 = 30.0;
+
+/// Smoothing width (D/U) of the shedding statistics (`metrics::shedding`).
+const SMOOTHING: f64 = 0.25;
 
 /// The cylinder case.
 pub struct Cylinder;
@@ -113,23 +154,44 @@ pub struct Cylinder;
 /// The instance in the registry.
 pub static CASE: Cylinder = Cylinder;
 
+/// The quick level: the start-up drag at D/Δx = 15, the coarsest
+/// resolution whose start-up and shedding approach the grid's (module doc),
+/// 2001 steps of 31 600 particles, 150–250 s on 2 cores.
+///
+/// Measured, mean C_D over t U/D ∈ [5, 10] against the grid's 1.186
+/// (`sph-validate run` on the scene, `force_wall_2.csv`; 2026-12-17):
+/// D/Δx = 10 about 0.85 (−28 %, the table above, an earlier build), 12
+/// 1.024 (−13.7 %), 15 1.170 (−1.3 %; the gate's run of this build reads
+/// the same four digits), 20 1.236 (+4.2 %). The window ends at t U/D = 10
+/// because the grid's drag rises from t U/D ≈ 12 as its triggered shedding
+/// sets in (its mean over [15, 20] is 1.340), which the untriggered SPH
+/// wake does not yet do: over [10, 15] D/Δx = 15 reads −3.5 %, over
+/// [15, 20] −12.3 %. The tolerance, 5 %, is the paper level's for the
+/// shedding's mean C_D: the convergence is not monotone (−13.7, −1.3,
+/// +4.2 % at 12, 15, 20), so the margin over the 1.3 % at 15 is the spread
+/// of the two finest resolutions, not a fifth of the error as for the
+/// steps; a change of the solver as large as the step from 12 to 15
+/// (12 %) fails it.
 const QUICK: Settings = Settings {
-    across: 10,
-    end: 40.0,
-    window_start: 20.0,
-    drag: 0.15,
-    lift: 0.3,
-    strouhal: 0.1,
+    across: 15,
+    end: 10.0,
+    protocol: Protocol::StartUp {
+        window: (5.0, 10.0),
+        drag: 0.05,
+    },
 };
 
-/// The paper-level tolerances, at the paper's resolution.
+/// The paper level: the shedding at the paper's resolution, the
+/// issue's tolerances.
 const PAPER: Settings = Settings {
     across: 40,
     end: 60.0,
-    window_start: 30.0,
-    drag: 0.05,
-    lift: 0.10,
-    strouhal: 0.05,
+    protocol: Protocol::Shedding {
+        from: SHEDDING_FROM,
+        drag: 0.05,
+        lift: 0.10,
+        strouhal: 0.05,
+    },
 };
 
 impl Cylinder {
@@ -149,7 +211,7 @@ impl Case for Cylinder {
     }
 
     fn description(&self) -> &'static str {
-        "Flow past a cylinder, Re = 200 (§4.2): mean C_D, C_L amplitude and St against the grid solution"
+        "Flow past a cylinder, Re = 200 (§4.2): the start-up C_D (quick level); mean C_D, C_L amplitude and St of the shedding (paper level), against the grid solution"
     }
 
     fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn Error>> {
@@ -164,48 +226,17 @@ impl Case for Cylinder {
         let rows = (0..t.len()).map(|k| (t[k], cd[k], cl[k]));
         write_csv(&out.join("forces.csv"), &["t_star", "C_D", "C_L"], rows)?;
         let figures = figures(out, &sim, &t, &cd, &cl)?;
-        let reference = cylinder_statistics(CylinderMesh::M2);
-        let s = shedding(&t, &cd, &cl, lv.window_start, 0.25)?;
-        // t is in units of D/U, so the lift frequency is the Strouhal number.
-        let strouhal = s.frequency;
-        let source = "OpenFOAM, mesh M2 (reference-data)";
-        let window = format!(
-            "tU/D ∈ [{:.1}, {:.1}], {} periods",
-            s.window.0, s.window.1, s.periods
-        );
-        let relative = |value: f64, reference: f64, tol: f64, metric: &str| {
-            Check::new(
-                &format!("{metric}, {window}"),
-                value / reference - 1.0,
-                0.0,
-                tol,
-                source,
-            )
+        let checks = match lv.protocol {
+            Protocol::StartUp { window, drag } => start_up_checks(&t, &cd, window, drag)?,
+            Protocol::Shedding {
+                from,
+                drag,
+                lift,
+                strouhal,
+            } => shedding_checks(&shedding(&t, &cd, &cl, from, SMOOTHING)?, [drag, lift, strouhal]),
         };
         Ok(Outcome {
-            checks: vec![
-                relative(
-                    s.drag_mean,
-                    reference.drag_mean,
-                    lv.drag,
-                    "mean C_D / reference − 1",
-                ),
-                relative(
-                    s.lift_amplitude,
-                    reference.lift_amplitude,
-                    lv.lift,
-                    "C_L amplitude / reference − 1",
-                ),
-                relative(strouhal, reference.strouhal, lv.strouhal, "St / reference − 1"),
-                Check::reported("mean C_D", s.drag_mean, quoted::PAPER_CYLINDER_DRAG, "the paper"),
-                Check::reported(
-                    "C_L amplitude",
-                    s.lift_amplitude,
-                    quoted::PAPER_CYLINDER_LIFT_AMPLITUDE,
-                    "the paper",
-                ),
-                Check::reported("St", strouhal, reference.strouhal, source),
-            ],
+            checks,
             cost,
             figures,
         })
@@ -214,6 +245,71 @@ impl Case for Cylinder {
     fn smoke(&self) -> Result<(), Box<dyn Error>> {
         smoke_steps(self.scene(QUICK.across, QUICK.end)?.build()?.simulation)
     }
+}
+
+/// Where the grid solution comes from, for the checks.
+const GRID: &str = "OpenFOAM, mesh M2 (reference-data)";
+
+/// The start-up check: mean C_D over `window` (t U/D) against the grid
+/// history's mean over the same interval.
+fn start_up_checks(t: &[f64], cd: &[f64], window: (f64, f64), tolerance: f64) -> Result<Vec<Check>, String> {
+    let (from, to) = window;
+    let reference = cylinder_history(CylinderMesh::M2);
+    let (grid_t, grid_cd): (Vec<f64>, Vec<f64>) = reference.iter().map(|r| (r.t_star, r.drag)).unzip();
+    let grid = interval_mean(&grid_t, &grid_cd, from, to).ok_or("the grid history covers the window")?;
+    let drag = interval_mean(t, cd, from, to)
+        .ok_or_else(|| format!("the run has no force samples in t U/D ∈ [{from}, {to}]"))?;
+    Ok(vec![
+        Check::new(
+            &format!("mean C_D / reference − 1, tU/D ∈ [{from}, {to}] (start-up)"),
+            drag / grid - 1.0,
+            0.0,
+            tolerance,
+            GRID,
+        ),
+        Check::reported(&format!("mean C_D, tU/D ∈ [{from}, {to}]"), drag, grid, GRID),
+    ])
+}
+
+/// The shedding checks: mean C_D, C_L amplitude and St relative to the
+/// grid's statistics within `tolerances` (in that order), and the values
+/// beside the paper's own, reported.
+fn shedding_checks(s: &metrics::Shedding, tolerances: [f64; 3]) -> Vec<Check> {
+    let window = format!(
+        "tU/D ∈ [{:.1}, {:.1}], {} periods",
+        s.window.0, s.window.1, s.periods
+    );
+    let metrics = ["mean C_D", "C_L amplitude", "St"];
+    let mut checks: Vec<Check> = relative_shedding_errors(s)
+        .iter()
+        .zip(metrics)
+        .zip(tolerances)
+        .map(|((&error, metric), tolerance)| {
+            Check::new(
+                &format!("{metric} / reference − 1, {window}"),
+                error,
+                0.0,
+                tolerance,
+                GRID,
+            )
+        })
+        .collect();
+    checks.extend([
+        Check::reported("mean C_D", s.drag_mean, quoted::PAPER_CYLINDER_DRAG, "the paper"),
+        Check::reported(
+            "C_L amplitude",
+            s.lift_amplitude,
+            quoted::PAPER_CYLINDER_LIFT_AMPLITUDE,
+            "the paper",
+        ),
+        Check::reported(
+            "St",
+            s.frequency,
+            cylinder_statistics(CylinderMesh::M2).strouhal,
+            GRID,
+        ),
+    ]);
+    checks
 }
 
 /// What a run of the scene leaves: the force coefficients over t U/D, its
@@ -274,24 +370,28 @@ impl Sweep for Cylinder {
         numerics.apply(&mut scene.parameters);
         let label = format!("{} D/Δx = {resolution}, {}", self.name(), numerics.label());
         let forces = simulate(&scene, &label)?;
-        let s = shedding(&forces.t, &forces.cd, &forces.cl, PAPER.window_start, 0.25)?;
+        let s = shedding(&forces.t, &forces.cd, &forces.cl, SHEDDING_FROM, SMOOTHING)?;
         Ok((largest_shedding_error(&s), forces.cost))
     }
 }
 
-/// The sweep's error: the largest of |mean C_D|, |C_L amplitude| and |St|
-/// relative to the grid solution (mesh M2), t U/D being in units of D/U so
-/// that the lift frequency is St.
-fn largest_shedding_error(s: &metrics::Shedding) -> f64 {
+/// Mean C_D, C_L amplitude and St relative to the grid's statistics (mesh
+/// M2), less one; t U/D is in units of D/U, so the lift frequency is St.
+fn relative_shedding_errors(s: &metrics::Shedding) -> [f64; 3] {
     let reference = cylinder_statistics(CylinderMesh::M2);
     [
-        s.drag_mean / reference.drag_mean,
-        s.lift_amplitude / reference.lift_amplitude,
-        s.frequency / reference.strouhal,
+        s.drag_mean / reference.drag_mean - 1.0,
+        s.lift_amplitude / reference.lift_amplitude - 1.0,
+        s.frequency / reference.strouhal - 1.0,
     ]
-    .iter()
-    .map(|ratio| (ratio - 1.0).abs())
-    .fold(0.0, f64::max)
+}
+
+/// The sweep's error: the largest of the three relative errors in magnitude.
+fn largest_shedding_error(s: &metrics::Shedding) -> f64 {
+    relative_shedding_errors(s)
+        .iter()
+        .map(|e| e.abs())
+        .fold(0.0, f64::max)
 }
 
 /// C_D(t), C_L(t) against the grid history, and a snapshot coloured by |u|.

@@ -256,9 +256,10 @@ const QUICK_SPACING: f64 = STEP / 10.0;
 /// t = 3000 (module doc). The mass error the paper level's 2 %
 /// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25). With the
 /// trimmed stencil of `sph_core::neighbours`, whose particle order changes
-/// the sums at round-off, the gate's S/10 run reads x_r/S 11.7 % short,
-/// profiles 5.8–6.2 %, mass error 0.22 % (2026-12-17): how far round-off
-/// alone moves this case's numbers.
+/// the sums at round-off, the gate's S/10 run reads x_r/S 13.2 % short,
+/// profiles 5.8–7.1 %, mass error 0.30 % (2026-12-17; with cells R/8 × R/4,
+/// another order, 11.7 %, 5.8–6.2 % and 0.22 %): how far round-off alone
+/// moves this case's numbers.
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.16,
@@ -278,10 +279,10 @@ const RE100_QUICK: Settings = Settings {
 /// which would leave some 14 % at the paper's resolution: the paper level's
 /// 5 % is not met (module doc), and this level only guards what S/10 gives.
 /// With the trimmed stencil of `sph_core::neighbours` (the sums reordered at
-/// round-off) the gate's run reads x_r/S 6.36 (−20.5 %), profiles 8.9, 8.8,
-/// 13.3 and 12.2 %, mass error 0.70 %, Re of the flux 377.9 (2026-12-17):
-/// the unsteady S/10 flow caught at another phase, still inside, the
-/// profile at x/S = 4.80 by 0.7 % of the reference maximum.
+/// round-off) the gate's run reads x_r/S 5.83 (−27.2 %), profiles 7.5, 9.6,
+/// 10.1 and 11.4 %, mass error 0.45 %, Re of the flux 391.5 (2026-12-17);
+/// with cells R/8 × R/4, another order, x_r/S 6.36 (−20.5 %) and profiles
+/// 8.8–13.3 %: the unsteady S/10 flow caught at another phase.
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.33,
