@@ -210,7 +210,12 @@ fn run_all(
         return ExitCode::SUCCESS;
     }
     if cases.is_empty() {
-        eprintln!("no case matches {filter:?}; `sph-validate all --list` shows them");
+        if candidates && filter.is_none() {
+            eprintln!("no candidate cases: every case written is in the gate (`sph-validate all --list`)");
+            return ExitCode::SUCCESS;
+        }
+        let filter = filter.unwrap_or_default();
+        eprintln!("no case matches \"{filter}\"; `sph-validate all --list` shows them");
         return ExitCode::FAILURE;
     }
     let mut results = Vec::new();
