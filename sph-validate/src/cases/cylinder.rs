@@ -256,7 +256,8 @@ fn start_up_checks(t: &[f64], cd: &[f64], window: (f64, f64), tolerance: f64) ->
     let (from, to) = window;
     let reference = cylinder_history(CylinderMesh::M2);
     let (grid_t, grid_cd): (Vec<f64>, Vec<f64>) = reference.iter().map(|r| (r.t_star, r.drag)).unzip();
-    let grid = interval_mean(&grid_t, &grid_cd, from, to).ok_or("the grid history covers the window")?;
+    let grid = interval_mean(&grid_t, &grid_cd, from, to)
+        .ok_or("the grid history has no samples in the start-up window")?;
     let drag = interval_mean(t, cd, from, to)
         .ok_or_else(|| format!("the run has no force samples in t U/D ∈ [{from}, {to}]"))?;
     Ok(vec![
