@@ -103,12 +103,6 @@ fn scan_region_is_empty<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn volumes_of(p: &Particles<2>) -> Vec<f64> {
-        let mut v = Vec::new();
-        p.volumes_into(&mut v);
-        v
-    }
     use crate::kernel::{ScaledKernel, WendlandC2};
     use crate::neighbours::Periodicity;
     use crate::particles::{Particle, ParticleKind};
@@ -138,7 +132,7 @@ mod tests {
         period.periodic = [true, false];
         let list = NeighbourList::for_positions(&p.position, &kernel, &period).unwrap();
         let mut ren = Vec::new();
-        renormalise(&p, &volumes_of(&p), &list, 0.1, &mut ren);
+        renormalise(&p, &p.volumes(), &list, 0.1, &mut ren);
         let mut class = Vec::new();
         classify_free_surface(&p, &list, &ren, FreeSurfaceParameters::default(), h, &mut class);
         for i in 0..p.len() {

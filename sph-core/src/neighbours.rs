@@ -609,8 +609,9 @@ struct Block<const D: usize> {
 /// within R packed first, then their kernel values, in cell order.
 ///
 /// The scan packs without a branch (the slot advances only for those within
-/// R; about half of a 5^D stencil lies outside the support, and a branch on
-/// them mispredicts), then evaluates the kernel on the packed ones only.
+/// R; about a quarter of the trimmed stencil's candidates lie outside the
+/// support, and a branch on them mispredicts), then evaluates the kernel on
+/// the packed ones only.
 #[derive(Debug, Clone, Default)]
 struct PairFormer<const D: usize> {
     /// Every particle of the stencil, those within R packed first.

@@ -293,6 +293,14 @@ impl<const D: usize> Particles<D> {
         out.extend(self.mass.iter().zip(&self.density).map(|(m, rho)| m / rho));
     }
 
+    /// [`Particles::volumes_into`] into a new vector, for the tests.
+    #[cfg(test)]
+    pub(crate) fn volumes(&self) -> Vec<f64> {
+        let mut out = Vec::new();
+        self.volumes_into(&mut out);
+        out
+    }
+
     /// Number of particles of the given kind.
     pub fn count(&self, kind: ParticleKind) -> usize {
         self.kind.iter().filter(|&&k| k == kind).count()

@@ -107,12 +107,6 @@ fn renormalised<const D: usize>(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    fn volumes_of(p: &Particles<2>) -> Vec<f64> {
-        let mut v = Vec::new();
-        p.volumes_into(&mut v);
-        v
-    }
     use crate::kernel::{ScaledKernel, WendlandC2};
     use crate::neighbours::{NeighbourList, Periodicity};
     use crate::particles::{Particle, ParticleKind};
@@ -152,7 +146,7 @@ mod tests {
         let kernel = ScaledKernel::<WendlandC2, 2>::new(2.0 / 30.0);
         let list = NeighbourList::for_positions(&p.position, &kernel, &Periodicity::none()).unwrap();
         let mut out = Vec::new();
-        let fallbacks = renormalise(&p, &volumes_of(&p), &list, 1e-6, &mut out);
+        let fallbacks = renormalise(&p, &p.volumes(), &list, 1e-6, &mut out);
         assert_eq!(fallbacks, 0);
         for (i, o) in out.iter().enumerate() {
             let err = (o.density_gradient - g).norm() / g.norm();
@@ -166,7 +160,7 @@ mod tests {
         let kernel = ScaledKernel::<WendlandC2, 2>::new(2.0 / 30.0);
         let list = NeighbourList::for_positions(&p.position, &kernel, &Periodicity::none()).unwrap();
         let mut out = Vec::new();
-        renormalise(&p, &volumes_of(&p), &list, 0.1, &mut out);
+        renormalise(&p, &p.volumes(), &list, 0.1, &mut out);
         for (i, o) in out.iter().enumerate() {
             let x = p.position[i];
             let edge_distance = x.x.min(x.y).min(1.0 - x.x).min(1.0 - x.y);

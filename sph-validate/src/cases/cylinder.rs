@@ -181,8 +181,8 @@ const QUICK: Settings = Settings {
     },
 };
 
-/// The paper level: the shedding at the paper's resolution, the
-/// issue's tolerances.
+/// The paper level: the shedding at the paper's resolution, within the
+/// paper-level tolerances of DESIGN.md §5.
 const PAPER: Settings = Settings {
     across: 40,
     end: 60.0,
