@@ -9,6 +9,8 @@
 use crate::cases::cylinder::CASE as CYLINDER;
 use crate::cases::open_channel::RE10 as OPEN_CHANNEL;
 use crate::cases::taylor_green::TaylorGreen;
+use crate::sweep::Numerics;
+use sph_core::kernel::KernelChoice;
 use sph_core::params::IntegratorChoice;
 use sph_core::prelude::*;
 use sph_core::timers::PhaseTimers;
@@ -34,9 +36,34 @@ pub enum BenchScene {
     TaylorGreen,
 }
 
+/// The numerics a bench runs a scene with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct BenchNumerics {
+    /// The time integrator, at its default Courant number.
+    pub integrator: IntegratorChoice,
+    /// The kernel at its customary h/Δx ([`Numerics::smoothing_ratio`]), or
+    /// `None` for the scene's own (the cylinder's quintic spline at
+    /// h = 1.5Δx, the paper's; Wendland C2 at h = 2Δx elsewhere).
+    pub kernel: Option<KernelChoice>,
+}
+
+impl BenchNumerics {
+    /// Sets the integrator and, if one is chosen, the kernel.
+    fn apply(self, parameters: &mut Parameters<2>) {
+        parameters.integrator = self.integrator;
+        if let Some(kernel) = self.kernel {
+            let numerics = Numerics {
+                kernel,
+                integrator: self.integrator,
+            };
+            numerics.apply(parameters);
+        }
+    }
+}
+
 impl BenchScene {
-    /// A ready-to-run simulation of the scene with `integrator`.
-    fn simulation(self, integrator: IntegratorChoice) -> Result<Simulation<2>, Box<dyn Error>> {
+    /// A ready-to-run simulation of the scene with `numerics`.
+    fn simulation(self, numerics: BenchNumerics) -> Result<Simulation<2>, Box<dyn Error>> {
         let mut scene = match self {
             BenchScene::Cylinder20 => CYLINDER.scene(20, 1.0)?,
             BenchScene::Cylinder40 => CYLINDER.scene(40, 1.0)?,
@@ -45,11 +72,11 @@ impl BenchScene {
             BenchScene::TaylorGreen => {
                 let case = TaylorGreen::new(400);
                 let mut parameters = case.parameters();
-                parameters.integrator = integrator;
+                numerics.apply(&mut parameters);
                 return Ok(case.simulation(parameters));
             }
         };
-        scene.parameters.integrator = integrator;
+        numerics.apply(&mut scene.parameters);
         Ok(scene.build()?.simulation)
     }
 
@@ -70,6 +97,10 @@ impl BenchScene {
 pub struct Measurement {
     /// The scene.
     pub scene: BenchScene,
+    /// The kernel the scene ran with.
+    pub kernel: KernelChoice,
+    /// Its h/Δx.
+    pub smoothing_ratio: f64,
     /// Particles at the end of the timed steps (all kinds).
     pub particles: usize,
     /// Rayon threads.
@@ -89,17 +120,18 @@ impl Measurement {
     }
 }
 
-/// Runs `warmup` untimed and then `steps` timed steps of `scene` on
-/// `threads` threads.
+/// Runs `warmup` untimed and then `steps` timed steps of `scene` with
+/// `numerics` on `threads` threads.
 pub fn measure(
     scene: BenchScene,
     threads: usize,
-    integrator: IntegratorChoice,
+    numerics: BenchNumerics,
     warmup: u64,
     steps: u64,
 ) -> Result<Measurement, Box<dyn Error>> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build()?;
-    let mut sim = scene.simulation(integrator)?;
+    let mut sim = scene.simulation(numerics)?;
+    let (kernel, smoothing_ratio) = (sim.parameters().kernel, sim.parameters().smoothing_ratio);
     pool.install(|| -> Result<Measurement, StepError> {
         for _ in 0..warmup {
             sim.step()?;
@@ -112,6 +144,8 @@ pub fn measure(
         let seconds = start.elapsed().as_secs_f64();
         Ok(Measurement {
             scene,
+            kernel,
+            smoothing_ratio,
             particles: sim.particles().len(),
             threads,
             steps,
@@ -126,8 +160,8 @@ pub fn measure(
 pub fn print_table(integrator: IntegratorChoice, rows: &[Measurement]) {
     println!("{integrator:?}, f64; particles of every kind (fluid, buffers, images, walls)");
     println!(
-        "{:<20} {:>9} {:>7} {:>6} {:>13} {:>10} {:>14}  phase split (% of step)",
-        "scene", "particles", "threads", "steps", "particle-st/s", "µs/p-step", "µs/p-step/core"
+        "{:<20} {:<22} {:>9} {:>7} {:>6} {:>13} {:>10} {:>14}  phase split (% of step)",
+        "scene", "kernel", "particles", "threads", "steps", "particle-st/s", "µs/p-step", "µs/p-step/core"
     );
     for m in rows {
         let total = m.phases.total().as_secs_f64().max(1e-12);
@@ -139,8 +173,9 @@ pub fn print_table(integrator: IntegratorChoice, rows: &[Measurement]) {
             .map(|(name, d)| format!("{name} {:.1}", 100.0 * d.as_secs_f64() / total))
             .collect();
         println!(
-            "{:<20} {:>9} {:>7} {:>6} {:>13.3e} {:>10.3} {:>14.3}  {}",
+            "{:<20} {:<22} {:>9} {:>7} {:>6} {:>13.3e} {:>10.3} {:>14.3}  {}",
             m.scene.label(),
+            format!("{:?} h={}Δx", m.kernel, m.smoothing_ratio),
             m.particles,
             m.threads,
             m.steps,
@@ -158,7 +193,12 @@ mod tests {
 
     #[test]
     fn the_open_channel_times_its_walls_and_open_boundaries_apart() {
-        let m = measure(BenchScene::OpenChannel, 1, IntegratorChoice::Leapfrog, 1, 2).unwrap();
+        let numerics = BenchNumerics {
+            integrator: IntegratorChoice::Leapfrog,
+            kernel: None,
+        };
+        let m = measure(BenchScene::OpenChannel, 1, numerics, 1, 2).unwrap();
+        assert_eq!((m.kernel, m.smoothing_ratio), (KernelChoice::WendlandC2, 2.0));
         assert_eq!(m.steps, 2);
         assert!(m.particles > 3000, "{} particles", m.particles);
         let p = m.phases;
@@ -171,5 +211,31 @@ mod tests {
             assert!(!d.is_zero(), "no time counted in {name}");
         }
         assert!(p.other_boundaries.is_zero());
+    }
+
+    #[test]
+    fn a_chosen_kernel_replaces_the_scene_s_at_its_customary_ratio() {
+        let mut parameters = Parameters::<2>::new(0.01, 10.0, 1.0, 0.01);
+        parameters.kernel = KernelChoice::QuinticSpline;
+        parameters.smoothing_ratio = 1.5;
+        let own = BenchNumerics {
+            integrator: IntegratorChoice::RungeKutta4,
+            kernel: None,
+        };
+        own.apply(&mut parameters);
+        assert_eq!(parameters.integrator, IntegratorChoice::RungeKutta4);
+        assert_eq!(
+            (parameters.kernel, parameters.smoothing_ratio),
+            (KernelChoice::QuinticSpline, 1.5)
+        );
+        let wendland = BenchNumerics {
+            kernel: Some(KernelChoice::WendlandC2),
+            ..own
+        };
+        wendland.apply(&mut parameters);
+        assert_eq!(
+            (parameters.kernel, parameters.smoothing_ratio),
+            (KernelChoice::WendlandC2, 2.0)
+        );
     }
 }

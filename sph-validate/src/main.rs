@@ -4,7 +4,7 @@
 use clap::{Parser, Subcommand};
 use sph_core::kernel::KernelChoice;
 use sph_core::params::IntegratorChoice;
-use sph_validate::bench::{self, BenchScene};
+use sph_validate::bench::{self, BenchNumerics, BenchScene};
 use sph_validate::registry::{self, Level};
 use sph_validate::report::{write_report, CaseResult};
 use sph_validate::sweep::{self, Numerics};
@@ -91,6 +91,10 @@ enum Command {
         /// Time integrator.
         #[arg(long, value_enum, default_value = "leapfrog")]
         integrator: Integrator,
+        /// Kernel, at its customary h/Δx (default: each scene's own; the
+        /// cylinder's is the paper's quintic spline at h = 1.5Δx).
+        #[arg(long, value_enum)]
+        kernel: Option<Kernel>,
     },
     /// Run one scene file to its end time: snapshots for ParaView, particle
     /// counts and a run summary in OUT/NAME/.
@@ -150,12 +154,16 @@ fn main() -> ExitCode {
             warmup,
             steps,
             integrator,
+            kernel,
         } => {
-            let integrator = integrator.into();
+            let numerics = BenchNumerics {
+                integrator: integrator.into(),
+                kernel: kernel.map(Into::into),
+            };
             let mut rows = Vec::new();
             for scene in scenes {
                 for &t in &threads {
-                    match bench::measure(scene, t, integrator, warmup, steps) {
+                    match bench::measure(scene, t, numerics, warmup, steps) {
                         Ok(m) => rows.push(m),
                         Err(e) => {
                             eprintln!("bench {scene:?} on {t} threads: {e}");
@@ -164,7 +172,7 @@ fn main() -> ExitCode {
                     }
                 }
             }
-            bench::print_table(integrator, &rows);
+            bench::print_table(numerics.integrator, &rows);
             ExitCode::SUCCESS
         }
         Command::Run { scene, out, resume } => run_one(&scene, &out, resume),
