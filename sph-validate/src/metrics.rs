@@ -148,10 +148,34 @@ pub fn shedding(
     })
 }
 
+/// The shear rate ∂u/∂y at a no-slip wall at y = 0, from the
+/// least-squares fit u = a y + b y² (u = 0 on the wall) through `samples`
+/// (y, u) of the particles beside it: returns a, or `None` where the
+/// samples do not determine a and b (fewer than two distinct heights).
+///
+/// The normal equations [Σy² Σy³; Σy³ Σy⁴] (a, b) = (Σyu, Σy²u), solved by
+/// Cramer's rule; the quadratic makes the fit exact for a Couette and a
+/// Poiseuille profile, and for the reversed flow of a recirculation near
+/// its end, whose profile bends within a few Δx of the wall.
+pub fn wall_shear_rate(samples: impl IntoIterator<Item = (f64, f64)>) -> Option<f64> {
+    let (mut y2, mut y3, mut y4, mut yu, mut y2u) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for (y, u) in samples {
+        let sq = y * y;
+        y2 += sq;
+        y3 += sq * y;
+        y4 += sq * sq;
+        yu += y * u;
+        y2u += sq * u;
+    }
+    let det = y2 * y4 - y3 * y3;
+    // Relative to its own scale: zero for samples at one height.
+    (det > 1e-9 * y2 * y4).then(|| (yu * y4 - y2u * y3) / det)
+}
+
 /// The reattachment point of the recirculation behind a step: the
-/// downstream end of the longest run of reversed flow (u < 0) in the
-/// near-wall velocity `u` sampled at increasing `xs` along the bottom wall,
-/// where the wall shear τ_w ∝ ∂u/∂y changes sign; linear between the last
+/// downstream end of the longest run of reversed flow (`shear` < 0) in the
+/// wall shear rate ∂u/∂y sampled at increasing `xs` along the bottom wall
+/// ([`wall_shear_rate`]), where τ_w changes sign; linear between the last
 /// reversed sample and the next. Reversed runs apart by less than `bridge`
 /// count as one. `None` where nothing is reversed or the run reaches the
 /// last sample (the bubble is longer than the line).
@@ -160,9 +184,9 @@ pub fn shedding(
 /// eddy at the step (positive shear over x/S < 0.5) and a small reversal
 /// downstream each add sign changes of their own; `bridge` keeps a noisy
 /// sample near zero inside the bubble from splitting it.
-pub fn reattachment(xs: &[f64], u: &[f64], bridge: f64) -> Option<f64> {
-    assert_eq!(xs.len(), u.len(), "one velocity per station");
-    let reversed: Vec<usize> = (0..u.len()).filter(|&k| u[k] < 0.0).collect();
+pub fn reattachment(xs: &[f64], shear: &[f64], bridge: f64) -> Option<f64> {
+    assert_eq!(xs.len(), shear.len(), "one shear rate per station");
+    let reversed: Vec<usize> = (0..shear.len()).filter(|&k| shear[k] < 0.0).collect();
     let mut runs: Vec<(usize, usize)> = Vec::new();
     for &k in &reversed {
         match runs.last_mut() {
@@ -174,7 +198,8 @@ pub fn reattachment(xs: &[f64], u: &[f64], bridge: f64) -> Option<f64> {
         .into_iter()
         .max_by(|a, b| (xs[a.1] - xs[a.0]).total_cmp(&(xs[b.1] - xs[b.0])))?;
     let next = last + 1;
-    (next < u.len()).then(|| xs[last] + (xs[next] - xs[last]) * (-u[last]) / (u[next] - u[last]))
+    (next < shear.len())
+        .then(|| xs[last] + (xs[next] - xs[last]) * (-shear[last]) / (shear[next] - shear[last]))
 }
 
 #[cfg(test)]
@@ -212,6 +237,22 @@ mod tests {
         );
         assert_eq!(reattachment(&xs, &[1.0; 201], 0.5), None, "no bubble");
         assert_eq!(reattachment(&xs, &[-1.0; 201], 0.5), None, "longer than the line");
+    }
+
+    #[test]
+    fn the_wall_shear_fit_is_exact_for_a_quadratic_through_the_wall() {
+        // The first two rows of a jittered lattice (Δx = 0.5) under
+        // u = a y + b y², forward and reversed flow.
+        let rows = [0.23, 0.27, 0.71, 0.78, 0.74];
+        for (a, b) in [(3.0, -2.0), (-0.5, 4.0), (0.0, 1.0)] {
+            let fitted = wall_shear_rate(rows.iter().map(|&y| (y, a * y + b * y * y))).unwrap();
+            assert!((fitted - a).abs() < 1e-12, "{a}: {fitted}");
+        }
+        // A sample off the wall's no-slip profile moves the fit, so it is a fit.
+        let off = wall_shear_rate(rows.iter().map(|&y| (y, 3.0 * y + 0.01))).unwrap();
+        assert!((off - 3.0).abs() > 1e-3, "{off}");
+        assert_eq!(wall_shear_rate([(0.5, 1.0), (0.5, 1.2)]), None, "one height");
+        assert_eq!(wall_shear_rate([]), None, "no sample");
     }
 
     #[test]

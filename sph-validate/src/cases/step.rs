@@ -7,9 +7,10 @@
 //!
 //! Metrics, against the OpenFOAM grid solutions (mesh S/40, reference-data):
 //! the reattachment length x_r/S, where the bottom-wall shear changes sign
-//! (u sampled one Δx above the wall, [`reattachment`]); the profiles u(y) at
-//! x/S = 2.55, 3.57, 4.80, 7.14 (the paper's Figs. 13 and 17), as relative L2
-//! in units of the reference maximum; the fluid mass from the start to the
+//! (the shear fitted through the first two rows of fluid,
+//! [`wall_shear_rate`], the sign change found by [`reattachment`]); the
+//! profiles u(y) at x/S = 2.55, 3.57, 4.80, 7.14 (the paper's Figs. 13 and
+//! 17), as relative L2 in units of the reference maximum; the fluid mass from the start to the
 //! end, with the fluid count over time (Figs. 14 and 18). Reported beside
 //! them: the Reynolds number of the flux the run carries (∫u dy over the
 //! stations), and the paper's and the experiment's numbers.
@@ -32,6 +33,19 @@
 //! | 389 | S/10 | 5.96 (−25.5 %) | 6.9, 9.7, 11.9, 17.8 % | +0.3 % | 0.02 % | 238 s |
 //! | 389 | S/15 | 6.39 (−20.1 %) | 5.3, 7.5, 7.7, 14.3 % | −1.2 % | 0.88 % | 1131 s |
 //! | 389 | S/10, the inflow's taken-in fluid on its nearest track (below) | 5.81 (−27.4 %) | 7.9, 8.6, 11.5, 9.5 % | −2.2 % | 0.39 % | 210 s, 2 threads |
+//!
+//! The x_r/S of this table and of the paragraphs below are the case's
+//! first measure, the sign change of u one Δx above the wall at the run's
+//! end, which falls short of the wall shear's by an amount that shrinks
+//! with Δx (decision at `wall_shear_line`). The case now fits the wall
+//! shear through the first two rows and gates the mean of seven instants
+//! over the last half of the run ([`REATTACHMENT_SAMPLES`]); on the gate's
+//! S/10 runs that reads x_r/S 2.881 at Re = 100 (+0.95 %; the end's
+//! instant 2.853, against 13.2 % short by the first measure on the same
+//! run) and 6.14 at Re = 389 (−23.3 %; the end's instant 6.26, against
+//! −27.2 %). At Re = 100 the match is partly a compensation: the S/10 flow
+//! carries a flux 10 % above the case's (Re 110), and the grid's bubble
+//! lengthens with Re.
 //!
 //! Re = 100 converges at about second order (x_r/S: 13.4 → 6.0 %, order 2.0;
 //! the profiles' mean 7.2 → 3.1 %, order 2.1; the flux excess 11 → 4.1 %,
@@ -201,7 +215,9 @@
 
 use crate::cases::{run_to_end, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::metrics::{fluid_mass, reattachment, relative_change, relative_l2, streamwise_velocity};
+use crate::metrics::{
+    fluid_mass, reattachment, relative_change, relative_l2, streamwise_velocity, wall_shear_rate,
+};
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use reference_data::{quoted, step_profile, step_reattachment, StepReynolds, STEP_STATIONS};
@@ -222,6 +238,20 @@ const SNAPSHOT_TOP: f64 = 1.6;
 const WALL_LINE: f64 = 18.0;
 /// Samples of the fluid count and mass over a run.
 const HISTORY_SAMPLES: usize = 200;
+
+/// Instants of x_r/S, equally spaced over the last half of a run (its
+/// end the last): the gated x_r/S is their mean.
+///
+/// Decision: a mean, not the end's value alone. The S/10 flows are
+/// unsteady: at Re = 389 the gate's run reads x_r/S 5.49, 5.95, 5.98,
+/// 6.76, 5.14, 6.58, 6.31 and 6.26 every 50 from t = 250 to its end at 600
+/// (−36 to −16 %), and a run one ulp of Δx away (0.49 instead of
+/// 4.9/10), whose flow parts from it at round-off, 5.43–6.92; the means
+/// over t = 300–600 are 6.14 and 6.34, 2.5 % of the reference apart,
+/// where the instants of one run spread over 20 % of it. At Re = 100,
+/// steadier, the two runs' means over t = 1500–3000 are 3.4 % apart, their
+/// instants spread over 16 %.
+const REATTACHMENT_SAMPLES: usize = 7;
 
 /// What a level runs and must meet.
 #[derive(Debug, Clone, Copy)]
@@ -248,44 +278,53 @@ const PAPER: Settings = Settings {
 /// The quick level: Δx = S/10 (10.6 particles across the inlet channel).
 const QUICK_SPACING: f64 = STEP / 10.0;
 
-/// Re = 100 at the quick level: its S/10 errors (x_r/S 13.4 % short, the
-/// profiles 6.3–8.2 % off) with a margin of about a fifth, x_r/S within
-/// 16 % and the profiles within 10 %: at S/10 the flow holds steady from
-/// t ≈ 1250 to the end at t = 3000 (it declines after, module doc) and these
-/// errors fall at about second order to S/15; the finer runs still move at
-/// t = 3000 (module doc). The mass error the paper level's 2 %
-/// (0.11 % measured at S/10, 0.46 % at S/15, 1.56 % at h1/25). With the
-/// trimmed stencil of `sph_core::neighbours`, whose particle order changes
-/// the sums at round-off, the gate's S/10 run reads x_r/S 13.2 % short,
-/// profiles 5.8–7.1 %, mass error 0.30 % (2026-12-17; with cells R/8 × R/4,
-/// another order, 11.7 %, 5.8–6.2 % and 0.22 %): how far round-off alone
-/// moves this case's numbers.
+/// Re = 100 at the quick level: x_r/S within 6 %, the profiles within
+/// 10 %, the mass error the paper level's 2 %. By the wall shear, averaged
+/// over the last half ([`REATTACHMENT_SAMPLES`]), the gate's S/10 run
+/// reads x_r/S 2.881 (+0.95 %; its instants 2.59, 2.83, 3.04, 2.94, 2.91,
+/// 3.00 and 2.85 every 250 from t = 1500 to its end at 3000), and a run of
+/// the scene at Δx = 0.49 (`sph-validate run`; the case's S/10 is
+/// 4.9/10 = 0.49000000000000005, one ulp away, and the two flows part at
+/// round-off) 2.783 (−2.5 %; instants 2.72–2.84): the tolerance is the
+/// larger of those two errors with a margin for a third trajectory, since
+/// round-off alone moves the mean by 3.5 points. The profiles read 5.8–7.1 %
+/// off (6.3–8.2 % before the trimmed stencil of `sph_core::neighbours`
+/// reordered the sums at round-off), within 10 %: their S/10 errors with a
+/// margin of about a fifth. By the case's first measure, u one Δx above
+/// the wall at the end, x_r/S read 13.4 % short, 13.2 % after the
+/// reordering and 11.7 % with the stencil's intermediate cells (R/8 ×
+/// R/4), and its tolerance was 16 %. These errors fall at about second
+/// order to S/15 (module doc; by the first measure); the finer runs still
+/// move at t = 3000 (module doc). Mass error 0.30 % at S/10 (0.46 % at
+/// S/15, 1.56 % at h1/25).
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
-    reattachment: 0.16,
+    reattachment: 0.06,
     profile: 0.10,
     mass: 0.02,
 };
 
 /// Re = 389 at the quick level: its S/10 errors with a margin of about a
-/// fifth, as for Re = 100. Measured at S/10 (`all backward-facing-step-re389`,
-/// 2 threads, 210 s, 2026-12-17): x_r/S 5.81, 27.4 % short of the grid's
-/// 8.00; the profiles 7.9, 8.6, 11.5 and 9.5 % off; mass error 0.39 %; Re of
-/// the flux 380.6. So x_r/S within 33 % and the profiles within 14 %; the
-/// mass error the paper level's 2 %. The margin also covers the flow's
-/// unsteadiness at S/10: x_r/S ranged over 5.40–6.64 (−33 to −17 %) from
-/// t = 300 to 900 and 5.59–6.46 from 1000 to 1800 (module doc). These errors
-/// fall at about order 0.6 (x_r/S 25.5 → 20.1 % short from S/10 to S/15),
-/// which would leave some 14 % at the paper's resolution: the paper level's
-/// 5 % is not met (module doc), and this level only guards what S/10 gives.
-/// With the trimmed stencil of `sph_core::neighbours` (the sums reordered at
-/// round-off) the gate's run reads x_r/S 5.83 (−27.2 %), profiles 7.5, 9.6,
-/// 10.1 and 11.4 %, mass error 0.45 %, Re of the flux 391.5 (2026-12-17);
-/// with cells R/8 × R/4, another order, x_r/S 6.36 (−20.5 %) and profiles
-/// 8.8–13.3 %: the unsteady S/10 flow caught at another phase.
+/// fifth, x_r/S within 28 % and the profiles within 14 %; the mass error
+/// the paper level's 2 %. By the wall shear, averaged over the last half
+/// ([`REATTACHMENT_SAMPLES`]), the gate's S/10 run reads x_r/S 6.14
+/// (−23.3 %; its instants 5.95, 5.98, 6.76, 5.14, 6.58, 6.31 and 6.26 every
+/// 50 from t = 300 to its end at 600), and a run of the scene at Δx = 0.49,
+/// one ulp from the case's (as for Re = 100), 6.34 (−20.7 %; instants
+/// 5.43–6.92). The profiles read 7.5, 9.6, 10.1 and 11.4 % off, the mass
+/// error 0.45 %, the Re of the flux 391.5. By the case's first measure, u
+/// one Δx above the wall at the end, x_r/S read 5.81 (−27.4 %), 5.83
+/// (−27.2 %) after the trimmed stencil of `sph_core::neighbours` reordered
+/// the sums at round-off and 6.36 (−20.5 %) with its intermediate cells
+/// (R/8 × R/4, profiles 8.8–13.3 %: the unsteady S/10 flow caught at
+/// another phase), and its tolerance was 33 %. These errors fall at about
+/// order 0.6 (x_r/S 25.5 → 20.1 % short from S/10 to S/15, by the first
+/// measure), which would leave some 14 % at the paper's resolution: the
+/// paper level's 5 % is not met (module doc), and this level only guards
+/// what S/10 gives.
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
-    reattachment: 0.33,
+    reattachment: 0.28,
     profile: 0.14,
     mass: 0.02,
 };
@@ -355,10 +394,19 @@ impl HistoryRow {
     }
 }
 
+/// One instant of the reattachment length.
+#[derive(Debug, Clone, Copy, serde::Serialize)]
+struct ReattachmentSample {
+    /// Time (s).
+    t: f64,
+    /// x_r/S, or none where no bubble ends on the wall line.
+    xr_over_s: Option<f64>,
+}
+
 /// A profile at one station x/S: (y/S, u/U_avg of this run, of the grid).
 type Profile = (f64, Vec<(f64, f64, f64)>);
 
-/// The near-wall line: (x/S, u/U_avg) one Δx above the bottom wall.
+/// The bottom wall's shear: (x/S, ∂u/∂y · S/U_avg).
 type WallLine = Vec<(f64, f64)>;
 
 impl BackwardFacingStep {
@@ -412,36 +460,72 @@ impl BackwardFacingStep {
         Ok(profiles)
     }
 
-    /// u/U_avg one Δx above the bottom wall, every Δx/2 from the step face
-    /// to [`WALL_LINE`] S, written to `wall.csv`.
-    fn wall_line(&self, sim: &Simulation<2>, u_avg: f64, out: &Path) -> Result<WallLine, Box<dyn Error>> {
+    /// The bottom wall's shear rate ∂u/∂y · S/U_avg every Δx/2 from the
+    /// step face to [`WALL_LINE`] S ([`wall_shear_rate`] through the fluid
+    /// particles of the first two rows, y < 2Δx, within Δx of the station
+    /// along x).
+    ///
+    /// Decision: the shear itself, as the grid solution's x_r is defined,
+    /// not u sampled one Δx above the wall (this case's first measure).
+    /// Upstream of the reattachment the line u = 0 rises from the wall, so
+    /// u at a height Δx changes sign before τ_w does, by an amount that
+    /// shrinks with Δx; and a kernel sample at that height also averages
+    /// the forward flow above the thin reversed layer. Measured on the
+    /// snapshots of a Re = 389 run at Δx = 0.49 (every 50 from t = 300 to
+    /// 600): x_r/S 6.00 on average by u one Δx above the wall, 6.34 by this
+    /// fit (6.46 with three rows).
+    fn wall_shear_line(&self, sim: &Simulation<2>, u_avg: f64) -> WallLine {
         let dx = sim.parameters().particle_spacing;
+        let p = sim.particles();
+        let mut beside: Vec<(f64, f64, f64)> = (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .map(|i| (p.position[i].x, p.position[i].y, p.velocity[i].x))
+            .filter(|&(x, y, _)| x > -dx && y > 0.0 && y < 2.0 * dx)
+            .collect();
+        beside.sort_by(|a, b| a.0.total_cmp(&b.0));
         let count = (WALL_LINE * STEP / (0.5 * dx)) as usize;
-        let points: Vec<Vector<2>> = (0..=count)
-            .map(|k| Vector::<2>::new(k as f64 * 0.5 * dx, dx))
+        let line: WallLine = (0..=count)
+            .filter_map(|k| {
+                let x = k as f64 * 0.5 * dx;
+                let from = beside.partition_point(|s| s.0 <= x - dx);
+                let to = beside.partition_point(|s| s.0 < x + dx);
+                let shear = wall_shear_rate(beside[from..to].iter().map(|&(_, y, u)| (y, u)))?;
+                Some((x / STEP, shear * STEP / u_avg))
+            })
             .collect();
-        let u = streamwise_velocity(sim, &points)?;
-        let line: WallLine = points
-            .iter()
-            .zip(u)
-            .map(|(p, u)| (p.x / STEP, u / u_avg))
-            .collect();
-        write_csv(&out.join("wall.csv"), &["x_over_S", "u_over_Uavg"], &line)?;
-        Ok(line)
+        line
+    }
+
+    /// x_r/S of the flow in `sim` ([`reattachment`] on its wall shear line).
+    fn reattachment_length(&self, sim: &Simulation<2>, u_avg: f64) -> Option<f64> {
+        let (xs, shear): (Vec<f64>, Vec<f64>) = self.wall_shear_line(sim, u_avg).into_iter().unzip();
+        // Bridged over a quarter step height: a sample near zero inside the
+        // bubble does not split it; the corner eddy ends by x/S ≈ 0.5.
+        reattachment(&xs, &shear, 0.25)
     }
 
     fn checks(
         &self,
         lv: Settings,
-        xr: Option<f64>,
+        xr_samples: &[ReattachmentSample],
         profiles: &[Profile],
         history: &[HistoryRow],
     ) -> Vec<Check> {
         let grid = "OpenFOAM, mesh S/40 (reference-data)";
         let reference = step_reattachment(self.reynolds).xr_over_s;
-        let xr = xr.unwrap_or(f64::NAN);
+        // NaN, and so a failed check, if any instant has no reattachment.
+        let instants: Vec<f64> = xr_samples
+            .iter()
+            .map(|s| s.xr_over_s.unwrap_or(f64::NAN))
+            .collect();
+        let xr = instants.iter().sum::<f64>() / instants.len() as f64;
+        let (least, largest) = instants
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
+                (a.min(x), b.max(x))
+            });
         let mut checks = vec![Check::new(
-            "x_r/S / reference − 1 (bottom-wall shear sign change)",
+            "x_r/S / reference − 1 (bottom-wall shear sign change, mean over the last half)",
             xr / reference - 1.0,
             0.0,
             lv.reattachment,
@@ -474,6 +558,18 @@ impl BackwardFacingStep {
             "the case's definition",
         ));
         checks.push(Check::reported("x_r/S", xr, reference, grid));
+        checks.push(Check::reported(
+            "x_r/S, least instant of the last half",
+            least,
+            reference,
+            grid,
+        ));
+        checks.push(Check::reported(
+            "x_r/S, largest instant of the last half",
+            largest,
+            reference,
+            grid,
+        ));
         for &(metric, value, source) in self.quoted {
             let measured = if metric == "x_r/S" { xr } else { mass };
             checks.push(Check::reported(metric, measured, value, source));
@@ -509,9 +605,9 @@ impl BackwardFacingStep {
         line_chart(
             &out.join("wall.png"),
             Axes {
-                title: &format!("{}: u one Δx above the bottom wall", self.name),
+                title: &format!("{}: shear rate on the bottom wall", self.name),
                 x: "x / S",
-                y: "u / U_avg",
+                y: "∂u/∂y · S / U_avg",
                 legend: SeriesLabelPosition::LowerRight,
             },
             &[Series::line("this solver", wall.clone())],
@@ -572,23 +668,34 @@ impl Case for BackwardFacingStep {
         let mut history = vec![HistoryRow::of(&sim)];
         let interval = end / HISTORY_SAMPLES as f64;
         let label = format!("{} Δx = {:.3}", self.name, sim.parameters().particle_spacing);
+        let xr_times: Vec<f64> = (0..REATTACHMENT_SAMPLES)
+            .map(|k| end * (0.5 + 0.5 * k as f64 / (REATTACHMENT_SAMPLES - 1) as f64))
+            .collect();
+        let mut xr_samples: Vec<ReattachmentSample> = Vec::new();
         let cost = run_to_end(&mut sim, end, &label, |sim| {
             if sim.time() >= history.len() as f64 * interval * (1.0 - 1e-12) {
                 history.push(HistoryRow::of(sim));
+            }
+            if xr_times
+                .get(xr_samples.len())
+                .is_some_and(|&t| sim.time() >= t * (1.0 - 1e-12))
+            {
+                xr_samples.push(ReattachmentSample {
+                    t: sim.time(),
+                    xr_over_s: self.reattachment_length(sim, u_avg),
+                });
             }
             Ok(())
         })?;
         std::fs::create_dir_all(out)?;
         write_csv(&out.join("history.csv"), &[], &history)?;
+        write_csv(&out.join("reattachment.csv"), &[], &xr_samples)?;
         let profiles = self.profiles(&sim, u_avg, out)?;
-        let wall = self.wall_line(&sim, u_avg, out)?;
-        let (xs, u): (Vec<f64>, Vec<f64>) = wall.iter().copied().unzip();
-        // Bridged over a quarter step height: a sample near zero inside the
-        // bubble does not split it; the corner eddy ends by x/S ≈ 0.5.
-        let xr = reattachment(&xs, &u, 0.25);
+        let wall = self.wall_shear_line(&sim, u_avg);
+        write_csv(&out.join("wall.csv"), &["x_over_S", "shear_S_over_Uavg"], &wall)?;
         let figures = self.figures(out, &sim, u_avg, (&profiles, &wall, &history))?;
         Ok(Outcome {
-            checks: self.checks(lv, xr, &profiles, &history),
+            checks: self.checks(lv, &xr_samples, &profiles, &history),
             cost,
             figures,
         })
