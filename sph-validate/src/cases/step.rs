@@ -192,6 +192,24 @@
 //! series): 5.17, 6.02, 6.29, 6.10 (mean 5.90, +3.7 %), not it either.
 //! Without shifting there is no run to compare: a particle enters the top
 //! wall beside the inflow at step 178 (t = 13.1).
+//! More diagnostics at Δx = 0.49 (`sph-validate run` on the scene to
+//! t = 600, snapshots every 50, x_r/S by the wall shear as the case now
+//! measures it, mean over t = 300–600; 2026-12-17): the case's numerics
+//! 6.34 (−20.7 %); the background pressure halved and quartered (0.5 and
+//! 0.25, the outflow's level with it) 5.70 and 6.40; the shifting's
+//! coefficient scaled by 0.25, 0.5, 2 and 4 (`reference_velocity` 0.25
+//! and 0.5, which sets only that coefficient, and a scratch build for 2
+//! and 4; Eq. 8's clamp unchanged) 5.83, 6.15, 6.34 and 6.28; Wendland C2
+//! at h = 2Δx 6.08.
+//! None closes the gap (−29 to −20 %). The flow is noisy at this
+//! resolution: in the inlet channel the transverse velocity's rms within
+//! 2Δx bins is 0.02–0.03 (3–5 % of U_avg) and the pressure's 0.05–0.08,
+//! uniform along the channel from the inflow to the step (so not made by
+//! the inflow), against 0.1–0.2 % of U in the cylinder case's uniform
+//! upstream flow at D/Δx = 20 and 40: the channel's shear moves
+//! neighbouring rows past each other by up to 0.4 U_max per Δx of height
+//! (at the walls; 10.6 particles across h1). Wendland C2 halves that noise (0.012–0.02)
+//! without lengthening the bubble.
 //!
 //! Tried and dropped (each at S/10; the history is in the repository's log):
 //! - guided outflows whose velocity evolves: fed unevenly by the fluid
