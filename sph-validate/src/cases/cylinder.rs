@@ -162,7 +162,9 @@ pub static CASE: Cylinder = Cylinder;
 /// (`sph-validate run` on the scene, `force_wall_2.csv`; 2026-12-17):
 /// D/Δx = 10 about 0.85 (−28 %, the table above, an earlier build), 12
 /// 1.024 (−13.7 %), 15 1.170 (−1.3 %; the gate's run of this build reads
-/// the same four digits), 20 1.236 (+4.2 %). The window ends at t U/D = 10
+/// the same four digits), 20 1.236 (+4.2 %), 40 (the paper's, 204 000
+/// particles, one thread, on its way to the paper level's t U/D = 60)
+/// 1.1835 (−0.2 %). The window ends at t U/D = 10
 /// because the grid's drag rises from t U/D ≈ 12 as its triggered shedding
 /// sets in (its mean over [15, 20] is 1.340), which the untriggered SPH
 /// wake does not yet do: over [10, 15] D/Δx = 15 reads −3.5 %, over
