@@ -46,6 +46,15 @@
 //! −27.2 %). At Re = 100 the match is partly a compensation: the S/10 flow
 //! carries a flux 10 % above the case's (Re 110), and the grid's bubble
 //! lengthens with Re.
+//! At S/15 (Δx = 4.9/15, `sph-validate run` on the scene, one thread,
+//! snapshots every 250 and 50, the same mean of seven instants;
+//! 2026-12-17): Re = 100 x_r/S 2.976 (+4.3 %; instants 2.83–3.07 from
+//! t = 1500, mass +0.59 %), longer than the grid's as its flux, 4 % above
+//! the case's at S/15 by the first measure's table, would make it;
+//! Re = 389 6.58 (−17.8 %; instants 6.01–7.35 from t = 300, still rising
+//! at t = 600, mass +0.64 %). From the two S/10 trajectories (−23.3 and
+//! −20.7 %) that is an order of 0.4–0.7, which would leave Re = 389 some
+//! 11–14 % short at the paper's h1/32.
 //!
 //! Re = 100 converges at about second order (x_r/S: 13.4 → 6.0 %, order 2.0;
 //! the profiles' mean 7.2 → 3.1 %, order 2.1; the flux excess 11 → 4.1 %,
