@@ -8,7 +8,7 @@
 //! sorted particles, and a particle's stencil is trimmed to its support: the
 //! rows whose band lies within R of it, each scanned only over the cells that
 //! meet the chord of the support across that band
-//! ([`CellGrid::for_each_stencil_run`]). In 2D that tests about 1.37 candidates
+//! (`CellGrid::for_each_stencil_run`). In 2D that tests about 1.37 candidates
 //! per neighbour, against 1.99 for the full 5 × 5 stencil of cells R/2 wide
 //! (6.25R² for the support's πR²) and 2.86 for 3 × 3 cells of edge R.
 //! Cells are filled by a counting sort, which also yields the permutation

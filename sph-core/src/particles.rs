@@ -2,9 +2,9 @@
 //!
 //! One `Vec` per field keeps every pass reading only what it needs, contiguously.
 //! Fields that are recomputed from the state at every rate evaluation
-//! (renormalization matrices, rates, shifting vectors) live elsewhere
-//! ([`crate::fields::DerivedFields`]); what is here is the state that a
-//! checkpoint must hold.
+//! (renormalization matrices, rates, shifting sums) live in the
+//! [`crate::simulation::Simulation`] that evaluates them; what is here is
+//! the state that a checkpoint must hold.
 //!
 //! Every operation that moves particles ([`Particles::permute`],
 //! [`Particles::swap_remove`], [`Particles::push`]) destructures the struct

@@ -15,7 +15,7 @@
 //! attached and symmetric, with the grid history's mean over the same
 //! interval (its spin pulse at t U/D = 2–3 moves its lift, not yet its
 //! drag: its C_L stays below 0.1 until t U/D = 8). The paper level compares
-//! the shedding ([`QUICK`], [`PAPER`]).
+//! the shedding (`QUICK`, `PAPER`).
 //!
 //! Measured at D/Δx = 12 and 15 (`sph-validate run` on the scene to
 //! t U/D = 55, one thread each, the build before the trimmed stencil of

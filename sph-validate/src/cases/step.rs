@@ -39,7 +39,7 @@
 //! end, which falls short of the wall shear's by an amount that shrinks
 //! with Δx (decision at `wall_shear_line`). The case now fits the wall
 //! shear through the first two rows and gates the mean of seven instants
-//! over the last half of the run ([`REATTACHMENT_SAMPLES`]); on the gate's
+//! over the last half of the run (`REATTACHMENT_SAMPLES`); on the gate's
 //! S/10 runs that reads x_r/S 2.881 at Re = 100 (+0.95 %; the end's
 //! instant 2.853, against 13.2 % short by the first measure on the same
 //! run) and 6.14 at Re = 389 (−23.3 %; the end's instant 6.26, against
