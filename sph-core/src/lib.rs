@@ -63,7 +63,8 @@ pub mod prelude {
     pub use crate::math::{Matrix, Vector};
     pub use crate::neighbours::{NeighbourList, Periodicity};
     pub use crate::params::{
-        FreeSurfaceParameters, IntegratorChoice, Parameters, ShiftingParameters, StartAcceleration,
+        FreeSurfaceParameters, IntegratorChoice, Oscillation, Parameters, ShiftingParameters,
+        StartAcceleration,
     };
     pub use crate::particles::{Particle, ParticleKind, Particles, ShiftConstraint};
     pub use crate::rates::Terms;

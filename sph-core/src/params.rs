@@ -82,6 +82,25 @@ impl<const D: usize> StartAcceleration<D> {
     }
 }
 
+/// A body force oscillating in time, A cos(ωt), added to the steady one:
+/// the drive of a pulsatile flow (Womersley's channel, the flow that
+/// reverses through both open boundaries of the stability suite).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Oscillation<const D: usize> {
+    /// A (m/s²).
+    pub amplitude: Vector<D>,
+    /// ω (rad/s).
+    pub angular_frequency: f64,
+}
+
+impl<const D: usize> Oscillation<D> {
+    /// A cos(ωt).
+    pub fn at(&self, time: f64) -> Vector<D> {
+        self.amplitude * (self.angular_frequency * time).cos()
+    }
+}
+
 /// Particle shifting (paper Eq. 6–8, after Sun et al. 2017).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -169,6 +188,10 @@ pub struct Parameters<const D: usize> {
     /// added to `body_force` while it lasts. Default none.
     #[serde(default)]
     pub start_acceleration: Option<StartAcceleration<D>>,
+    /// A body force A cos(ωt) added to `body_force` ([`Oscillation`]).
+    /// Default none.
+    #[serde(default)]
+    pub body_force_oscillation: Option<Oscillation<D>>,
     /// δ of the density diffusion (Eq. 3). Default 0.1 (Antuono et al. 2010).
     #[serde(default = "default_delta")]
     pub density_diffusion: f64,
@@ -256,6 +279,7 @@ impl<const D: usize> Parameters<D> {
             buffer_pressure_form: PressureForm::default(),
             body_force: Vector::zeros(),
             start_acceleration: None,
+            body_force_oscillation: None,
             density_diffusion: default_delta(),
             shifting: ShiftingParameters::default(),
             free_surface: None,
@@ -286,13 +310,14 @@ impl<const D: usize> Parameters<D> {
         1e-3 * self.particle_spacing * self.particle_spacing
     }
 
-    /// The body force per unit mass at time t: `body_force` plus the start
-    /// acceleration while it lasts.
+    /// The body force per unit mass at time t: `body_force`, plus the start
+    /// acceleration while it lasts, plus the oscillation.
     pub fn body_force_at(&self, time: f64) -> Vector<D> {
-        match &self.start_acceleration {
-            Some(start) => self.body_force + start.at(time),
-            None => self.body_force,
-        }
+        let start = self.start_acceleration.map_or(Vector::zeros(), |s| s.at(time));
+        let oscillation = self
+            .body_force_oscillation
+            .map_or(Vector::zeros(), |o| o.at(time));
+        self.body_force + start + oscillation
     }
 
     /// Kinematic viscosity ν = μ/ρ0.
@@ -364,6 +389,10 @@ impl<const D: usize> Parameters<D> {
         if let Some(start) = &self.start_acceleration {
             finite_vector("start_acceleration.acceleration", &start.acceleration)?;
             positive("start_acceleration.duration", start.duration)?;
+        }
+        if let Some(o) = &self.body_force_oscillation {
+            finite_vector("body_force_oscillation.amplitude", &o.amplitude)?;
+            positive("body_force_oscillation.angular_frequency", o.angular_frequency)?;
         }
         let s = self.shifting.max_displacement;
         if !(s > 0.0 && s <= 0.5) {
@@ -473,6 +502,28 @@ mod tests {
             acceleration: Vector::<2>::new(a0, 0.0),
             duration,
         }
+    }
+
+    #[test]
+    fn the_oscillation_adds_its_cosine_to_the_body_force() {
+        let mut p = valid();
+        p.body_force = Vector::<2>::new(1.0, -9.81);
+        p.body_force_oscillation = Some(Oscillation {
+            amplitude: Vector::<2>::new(3.0, 0.0),
+            angular_frequency: 2.5,
+        });
+        assert_eq!(p.body_force_at(0.0), Vector::<2>::new(4.0, -9.81));
+        let half_period = std::f64::consts::PI / 2.5;
+        assert!((p.body_force_at(half_period).x + 2.0).abs() < 1e-12);
+        assert!((p.body_force_at(0.5 * half_period).x - 1.0).abs() < 1e-12);
+        p.body_force_oscillation = Some(Oscillation {
+            amplitude: Vector::<2>::new(3.0, 0.0),
+            angular_frequency: 0.0,
+        });
+        assert_eq!(
+            p.validate().unwrap_err().field,
+            "body_force_oscillation.angular_frequency"
+        );
     }
 
     #[test]

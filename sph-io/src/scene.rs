@@ -185,6 +185,31 @@ pub enum VectorField {
         /// The velocity midway.
         peak: [f64; 2],
     },
+    /// The divergence-free change from one channel profile to another
+    /// along x, between x = `start` and `end`: with ψ_u, ψ_d the stream
+    /// functions of the `upstream` and `downstream` profiles (each a
+    /// `parabolic` field across y, along x, carrying the same flux), ψ =
+    /// (1 − w) ψ_u + w ψ_d, w rising linearly from 0 at `start` to 1 at
+    /// `end`, and u = ∂ψ/∂y, v = −∂ψ/∂x = −w′ (ψ_d − ψ_u).
+    ///
+    /// Why (the step's start at Re = 600): a fluid that starts with the
+    /// inflow's flux cannot change from the inlet channel's parabola to the
+    /// downstream channel's at the step face: the jump in u there, beside
+    /// the face's no-penetration, opens a rarefaction of 4 % of ρ0 within
+    /// three steps (the Re = 389 scene, which still starts so, at S/10),
+    /// beyond the weakly compressible 1 % for some 40 steps. The
+    /// divergence-free transition leaves only the flow's own acceleration
+    /// to the pressure: max |ρ − ρ0|/ρ0 0.1–0.4 % to t = 20.
+    Transition {
+        /// The profile upstream of `start`.
+        upstream: std::boxed::Box<VectorField>,
+        /// The profile downstream of `end`.
+        downstream: std::boxed::Box<VectorField>,
+        /// Where the change begins (x).
+        start: f64,
+        /// Where it is complete (x).
+        end: f64,
+    },
     /// `field` times min(t/duration, 1): a linear ramp from rest.
     Ramped {
         /// Ramp time (s).
@@ -214,7 +239,84 @@ impl VectorField {
                     Vector::zeros()
                 }
             }
+            VectorField::Transition {
+                upstream,
+                downstream,
+                start,
+                end,
+            } => {
+                let length = end - start;
+                let w = ((x.x - start) / length).clamp(0.0, 1.0);
+                let slope = if (*start..*end).contains(&x.x) {
+                    1.0 / length
+                } else {
+                    0.0
+                };
+                let (psi_u, psi_d) = (
+                    upstream.stream_function(x.y).unwrap_or(0.0),
+                    downstream.stream_function(x.y).unwrap_or(0.0),
+                );
+                let u = (1.0 - w) * upstream.at(x, t).x + w * downstream.at(x, t).x;
+                Vector::<2>::new(u, -slope * (psi_d - psi_u))
+            }
             VectorField::Ramped { duration, field } => field.at(x, t) * (t / duration).min(1.0),
+        }
+    }
+
+    /// The stream function ψ(y) = ∫ u dy from the profile's lower end, for a
+    /// `parabolic` field across y along x: peak · L · (2s² − 4s³/3), s the
+    /// position across it clamped to [0, 1], L its width. None for any
+    /// other field.
+    fn stream_function(&self, y: f64) -> Option<f64> {
+        let VectorField::Parabolic { from, to, peak } = self else {
+            return None;
+        };
+        let across_y = from[0] == to[0] && peak[1] == 0.0 && to[1] > from[1];
+        across_y.then(|| {
+            let width = to[1] - from[1];
+            let s = ((y - from[1]) / width).clamp(0.0, 1.0);
+            peak[0] * width * (2.0 * s * s - 4.0 * s * s * s / 3.0)
+        })
+    }
+
+    /// Refuses a `transition` whose profiles are not parabolic across y
+    /// or carry different fluxes, or whose `start` is not before `end`.
+    fn validate(&self, field: &str) -> Result<(), SceneError> {
+        match self {
+            VectorField::Transition {
+                upstream,
+                downstream,
+                start,
+                end,
+            } => {
+                let ordered = start < end;
+                if !ordered {
+                    return Err(refuse(
+                        format!("{field}.transition"),
+                        (start, end),
+                        "start must be before end",
+                    ));
+                }
+                let fluxes = [upstream, downstream].map(|p| p.stream_function(f64::INFINITY));
+                let [Some(a), Some(b)] = fluxes else {
+                    return Err(refuse(
+                        format!("{field}.transition"),
+                        "(its profiles)",
+                        "upstream and downstream must be parabolic profiles across y (from and to at one x) \
+                         along x (peak [u, 0])",
+                    ));
+                };
+                if (a - b).abs() > 1e-5 * a.abs().max(b.abs()) {
+                    return Err(refuse(
+                        format!("{field}.transition"),
+                        format!("fluxes {a} and {b}"),
+                        "the two profiles must carry the same flux (2/3 · peak · width)",
+                    ));
+                }
+                Ok(())
+            }
+            VectorField::Ramped { field: inner, .. } => inner.validate(field),
+            VectorField::Uniform(_) | VectorField::Parabolic { .. } => Ok(()),
         }
     }
 }
@@ -564,6 +666,9 @@ impl Scene {
                     "a profile needs at least 2 points",
                 ));
             }
+        }
+        for (k, region) in self.fluid.iter().enumerate() {
+            region.velocity.validate(&format!("fluid[{k}].velocity"))?;
         }
         self.validate_fills()?;
         let support = self.parameters.support_radius();

@@ -346,3 +346,61 @@ fn a_guided_buffer_is_refused_under_a_free_surface_and_with_a_held_velocity() {
     assert_eq!(e.field, "open_boundaries[0].guided", "{e}");
     assert!(e.allowed.contains("evolved velocity"), "{e}");
 }
+
+/// The steps' start: the inlet channel's parabola (y from 4.9 to 10.1,
+/// peak 1.005) changing into the downstream channel's (0 to 10.1, the same
+/// flux) over x ∈ [0, 39.2].
+fn step_transition() -> Value {
+    json!({"transition": {
+        "upstream": {"parabolic": {"from": [0.0, 4.9], "to": [0.0, 10.1], "peak": [1.005, 0.0]}},
+        "downstream": {"parabolic": {"from": [0.0, 0.0], "to": [0.0, 10.1], "peak": [1.005 * 5.2 / 10.1, 0.0]}},
+        "start": 0.0,
+        "end": 39.2
+    }})
+}
+
+#[test]
+fn a_transition_between_profiles_is_divergence_free_and_joins_them() {
+    use sph_io::scene::VectorField;
+    let field: VectorField = serde_json::from_value(step_transition()).unwrap();
+    let at = |x: f64, y: f64| field.at(&Vector::<2>::new(x, y), 0.0);
+    let eps = 1e-5;
+    for &(x, y) in &[(1.0, 2.0), (10.0, 5.0), (20.0, 7.3), (38.0, 9.9), (25.0, 0.3)] {
+        let divergence =
+            (at(x + eps, y).x - at(x - eps, y).x + at(x, y + eps).y - at(x, y - eps).y) / (2.0 * eps);
+        assert!(divergence.abs() < 1e-7, "div u = {divergence} at ({x}, {y})");
+    }
+    let inlet = |y: f64| {
+        if y > 4.9 {
+            1.005 * 4.0 * (y - 4.9) * (10.1 - y) / 5.2 / 5.2
+        } else {
+            0.0
+        }
+    };
+    let outlet = |y: f64| 1.005 * 5.2 / 10.1 * 4.0 * y * (10.1 - y) / 10.1 / 10.1;
+    for y in [1.0, 5.0, 8.0] {
+        assert_relative_eq!(at(-1.0, y).x, inlet(y), epsilon = 1e-12);
+        assert_relative_eq!(at(50.0, y).x, outlet(y), epsilon = 1e-12);
+        assert_eq!(at(50.0, y).y, 0.0);
+    }
+    // The step face (x = 0, y < 4.9) is not crossed; v vanishes on both walls.
+    assert_eq!(at(0.0, 3.0).x, 0.0);
+    assert!(at(10.0, 0.0).y.abs() < 1e-12 && at(10.0, 10.1).y.abs() < 1e-9);
+}
+
+#[test]
+fn a_transition_between_unequal_fluxes_is_refused() {
+    let mut scene = repository_scene("backward_facing_step_re389.json");
+    let mut transition = step_transition();
+    transition["transition"]["downstream"]["parabolic"]["peak"] = json!([0.6, 0.0]);
+    scene["fluid"][1]["velocity"] = transition;
+    let e = refused(&scene);
+    assert_eq!(e.field, "fluid[1].velocity.transition");
+    assert!(e.allowed.contains("same flux"), "{e}");
+    scene["fluid"][1]["velocity"] = json!({"transition": {
+        "upstream": {"uniform": [1.0, 0.0]},
+        "downstream": step_transition()["transition"]["downstream"],
+        "start": 0.0, "end": 1.0
+    }});
+    assert!(refused(&scene).allowed.contains("parabolic profiles across y"));
+}

@@ -34,28 +34,42 @@ pub fn is_stable(integrator: IntegratorChoice, cfl: f64, side: usize) -> bool {
 }
 
 /// Bisects between a stable `low` and an unstable `high` Courant number for
-/// `iterations` halvings; returns the bracket (stable, unstable).
+/// `iterations` halvings, with `is_stable` deciding each; returns the
+/// bracket (stable, unstable), the unstable end infinite when `high` is
+/// stable, or an error when `low` is not.
 pub fn bisect(
-    integrator: IntegratorChoice,
     mut low: f64,
     mut high: f64,
     iterations: usize,
-    side: usize,
-) -> (f64, f64) {
-    assert!(
-        is_stable(integrator, low, side),
-        "the lower bound {low} must be stable"
-    );
-    if is_stable(integrator, high, side) {
-        return (high, f64::INFINITY);
+    mut is_stable: impl FnMut(f64) -> bool,
+) -> Result<(f64, f64), String> {
+    if !is_stable(low) {
+        return Err(format!("the lower bound, CFL {low}, is not stable"));
+    }
+    if is_stable(high) {
+        return Ok((high, f64::INFINITY));
     }
     for _ in 0..iterations {
         let mid = 0.5 * (low + high);
-        if is_stable(integrator, mid, side) {
+        if is_stable(mid) {
             low = mid;
         } else {
             high = mid;
         }
     }
-    (low, high)
+    Ok((low, high))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bisection_brackets_the_threshold() {
+        let (stable, unstable) = bisect(0.5, 3.0, 8, |cfl| cfl < 1.7).unwrap();
+        assert!(stable < 1.7 && unstable >= 1.7, "{stable} {unstable}");
+        assert!(unstable - stable <= 2.5 / 256.0 + 1e-12);
+        assert_eq!(bisect(0.5, 3.0, 8, |_| true).unwrap(), (3.0, f64::INFINITY));
+        assert!(bisect(0.5, 3.0, 8, |_| false).is_err());
+    }
 }

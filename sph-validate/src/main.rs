@@ -127,6 +127,20 @@ enum Command {
         #[arg(long, default_value = "output")]
         out: PathBuf,
     },
+    /// The hard cases (or those whose name contains FILTER): long runs,
+    /// impulsive starts, the largest stable Courant numbers; each watched
+    /// for density, particles in solids and the mass balance. Writes a
+    /// report; exits non-zero if any case fails.
+    Stability {
+        /// Only the cases whose name contains this.
+        filter: Option<String>,
+        /// List the cases and exit.
+        #[arg(long)]
+        list: bool,
+        /// Output folder.
+        #[arg(long, default_value = "output/stability")]
+        out: PathBuf,
+    },
     /// The largest stable Courant number of each integrator (bisection on
     /// the Taylor–Green vortex).
     Cfl {
@@ -176,6 +190,13 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Run { scene, out, resume } => run_one(&scene, &out, resume),
+        Command::Stability { filter, list, out } => {
+            let cases = registry::stability_cases()
+                .into_iter()
+                .filter(|c| filter.as_deref().is_none_or(|f| c.name().contains(f)))
+                .collect();
+            run_cases(cases, Level::Paper, list, false, &out)
+        }
         Command::Sweep {
             case,
             resolutions,
@@ -193,7 +214,14 @@ fn main() -> ExitCode {
                 (IntegratorChoice::Leapfrog, 0.5, 3.0),
                 (IntegratorChoice::RungeKutta4, 1.0, 3.0),
             ] {
-                let (stable, unstable) = cfl::bisect(integrator, low, high, iterations, side);
+                let found = cfl::bisect(low, high, iterations, |c| cfl::is_stable(integrator, c, side));
+                let (stable, unstable) = match found {
+                    Ok(bracket) => bracket,
+                    Err(e) => {
+                        eprintln!("{integrator:?}: {e}");
+                        return ExitCode::FAILURE;
+                    }
+                };
                 println!(
                     "{integrator:?}: stable at CFL {stable:.3}, unstable at {unstable:.3} (default {})",
                     integrator.default_cfl()
@@ -211,13 +239,7 @@ fn run_all(
     out: &std::path::Path,
 ) -> ExitCode {
     let cases = registry::select(filter, candidates);
-    if list {
-        for c in &cases {
-            println!("{:28} {}", c.name(), c.description());
-        }
-        return ExitCode::SUCCESS;
-    }
-    if cases.is_empty() {
+    if cases.is_empty() && !list {
         if candidates && filter.is_none() {
             eprintln!("no candidate cases: every case written is in the gate (`sph-validate all --list`)");
             return ExitCode::SUCCESS;
@@ -226,12 +248,49 @@ fn run_all(
         eprintln!("no case matches \"{filter}\"; `sph-validate all --list` shows them");
         return ExitCode::FAILURE;
     }
+    let gate = level == Level::Quick && !candidates;
+    let validation = run_cases(cases, level, list, gate, out);
+    if list || level != Level::Paper || candidates {
+        return validation;
+    }
+    run_paper_sweeps(filter, out);
+    let hard: Vec<_> = registry::stability_cases()
+        .into_iter()
+        .filter(|c| filter.is_none_or(|f| c.name().contains(f)))
+        .collect();
+    let stability = if hard.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        run_cases(hard, level, false, false, &out.join("stability"))
+    };
+    if validation == ExitCode::SUCCESS {
+        stability
+    } else {
+        validation
+    }
+}
+
+/// Runs `cases` at `level` (or lists them), comparing each summary with its
+/// snapshot where `compare_snapshots`; writes the report into `out`.
+fn run_cases(
+    cases: Vec<&'static dyn registry::Case>,
+    level: Level,
+    list: bool,
+    compare_snapshots: bool,
+    out: &std::path::Path,
+) -> ExitCode {
+    if list {
+        for c in &cases {
+            println!("{:28} {}", c.name(), c.description());
+        }
+        return ExitCode::SUCCESS;
+    }
     let mut results = Vec::new();
     for case in cases {
         eprintln!("running {} ({level:?})", case.name());
         let outcome = case.run(level, &out.join(case.name())).map_err(|e| e.to_string());
-        let snapshot_change = match (&outcome, level) {
-            (Ok(o), Level::Quick) if !candidates => snapshot::compare(case.name(), o).err(),
+        let snapshot_change = match &outcome {
+            Ok(o) if compare_snapshots => snapshot::compare(case.name(), o).err(),
             _ => None,
         };
         let result = CaseResult {
@@ -247,12 +306,9 @@ fn run_all(
         eprintln!("cannot write the report into {}: {e}", out.display());
         return ExitCode::FAILURE;
     }
-    if level == Level::Paper && !candidates {
-        run_paper_sweeps(filter, out);
-    }
     let failed = results.iter().filter(|r| !r.passed()).count();
     println!("report: {}", out.join("report.md").display());
-    println!("validation: {} passed, {failed} failed", results.len() - failed);
+    println!("{} passed, {failed} failed", results.len() - failed);
     if failed == 0 {
         ExitCode::SUCCESS
     } else {

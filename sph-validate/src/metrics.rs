@@ -185,6 +185,16 @@ pub fn wall_shear_rate(samples: impl IntoIterator<Item = (f64, f64)>) -> Option<
 /// downstream each add sign changes of their own; `bridge` keeps a noisy
 /// sample near zero inside the bubble from splitting it.
 pub fn reattachment(xs: &[f64], shear: &[f64], bridge: f64) -> Option<f64> {
+    recirculation(xs, shear, bridge).map(|(_, end)| end)
+}
+
+/// The separation and reattachment points of the longest run of reversed
+/// flow (`shear` < 0, the shear rate into the fluid) along a wall, as
+/// [`reattachment`] finds its end; its start is the sign change before its
+/// first reversed sample, or the line's first station where it is
+/// reversed from there (a bubble at the step face). `None` where nothing
+/// is reversed or the run reaches the last sample.
+pub fn recirculation(xs: &[f64], shear: &[f64], bridge: f64) -> Option<(f64, f64)> {
     assert_eq!(xs.len(), shear.len(), "one shear rate per station");
     let reversed: Vec<usize> = (0..shear.len()).filter(|&k| shear[k] < 0.0).collect();
     let mut runs: Vec<(usize, usize)> = Vec::new();
@@ -194,12 +204,12 @@ pub fn reattachment(xs: &[f64], shear: &[f64], bridge: f64) -> Option<f64> {
             _ => runs.push((k, k)),
         }
     }
-    let (_, last) = runs
+    let (first, last) = runs
         .into_iter()
         .max_by(|a, b| (xs[a.1] - xs[a.0]).total_cmp(&(xs[b.1] - xs[b.0])))?;
-    let next = last + 1;
-    (next < shear.len())
-        .then(|| xs[last] + (xs[next] - xs[last]) * (-shear[last]) / (shear[next] - shear[last]))
+    let zero = |a: usize, b: usize| xs[a] + (xs[b] - xs[a]) * (-shear[a]) / (shear[b] - shear[a]);
+    let start = if first == 0 { xs[0] } else { zero(first - 1, first) };
+    (last + 1 < shear.len()).then(|| (start, zero(last, last + 1)))
 }
 
 #[cfg(test)]
@@ -213,6 +223,26 @@ mod tests {
         let mean = interval_mean(&t, &v, 2.0, 6.0).unwrap();
         assert!((mean - (3.0 + 2.0 * 4.0)).abs() < 1e-12, "{mean}");
         assert_eq!(interval_mean(&t, &v, 2.01, 2.05), None);
+    }
+
+    #[test]
+    fn a_recirculation_runs_between_the_sign_changes_of_its_shear() {
+        let xs: Vec<f64> = (0..=100).map(|k| k as f64 * 0.1).collect();
+        // Reversed between x = 3.05 and 6.55 (linear shear crossing zero
+        // midway between samples), forward elsewhere.
+        let shear: Vec<f64> = xs
+            .iter()
+            .map(|&x| if (3.05..6.55).contains(&x) { -1.0 } else { 1.0 })
+            .collect();
+        let (start, end) = recirculation(&xs, &shear, 0.25).unwrap();
+        assert!(
+            (start - 3.05).abs() < 1e-9 && (end - 6.55).abs() < 1e-9,
+            "{start} {end}"
+        );
+        let from_the_face: Vec<f64> = xs.iter().map(|&x| if x < 2.0 { -1.0 } else { 1.0 }).collect();
+        assert_eq!(recirculation(&xs, &from_the_face, 0.25).unwrap().0, 0.0);
+        let to_the_end: Vec<f64> = xs.iter().map(|&x| if x > 5.0 { -1.0 } else { 1.0 }).collect();
+        assert_eq!(recirculation(&xs, &to_the_end, 0.25), None);
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! What a case is, what it reports, and the static list of all cases.
 
-use crate::cases;
+use crate::{cases, stability};
 use serde::Serialize;
 use std::path::Path;
 
@@ -12,6 +12,13 @@ pub enum Level {
     Quick,
     /// The paper's resolutions and run lengths.
     Paper,
+    /// Half the quick level's resolution (about 5 particles across the
+    /// narrowest gap), the quick level's run lengths: a hard case of the
+    /// stability suite. A case's own checks are reported, not gated (its
+    /// error at a resolution nobody gates); the run's health is gated
+    /// ([`crate::health::Health`]), and a run that stops reports where and
+    /// why instead of failing to run.
+    Coarse,
 }
 
 /// One metric of a case against its reference.
@@ -45,6 +52,16 @@ impl Check {
             source: source.to_string(),
             gated: true,
             passed: (value - reference).abs() <= tolerance,
+        }
+    }
+
+    /// This check reported instead of gated.
+    pub fn into_reported(self) -> Self {
+        Self {
+            tolerance: f64::NAN,
+            gated: false,
+            passed: true,
+            ..self
         }
     }
 
@@ -116,9 +133,11 @@ pub trait Case: Sync {
     fn description(&self) -> &'static str;
     /// Runs the case at `level`, writing its files into `out`.
     fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn std::error::Error>>;
-    /// Builds the case's quick-level set-up and takes a few steps, so that a
-    /// broken case shows in `cargo test` without the gate.
-    fn smoke(&self) -> Result<(), Box<dyn std::error::Error>>;
+    /// Builds the case's set-up at `level` and takes a few steps, so that a
+    /// broken case shows in `cargo test` without the gate (the tests smoke
+    /// the quick and the coarse level; a hard case has one set-up whatever
+    /// the level).
+    fn smoke(&self, level: Level) -> Result<(), Box<dyn std::error::Error>>;
 }
 
 /// Steps of a smoke run.
@@ -140,6 +159,23 @@ pub fn all_cases() -> Vec<&'static dyn Case> {
 /// stops each is in its module doc.
 pub fn candidate_cases() -> Vec<&'static dyn Case> {
     vec![]
+}
+
+/// The hard cases of `sph-validate stability` (also run by `all --level
+/// paper`), in report order.
+pub fn stability_cases() -> Vec<&'static dyn Case> {
+    vec![
+        &stability::cylinder_cfl::CASE,
+        &stability::long_open_channel::RE10_LONG,
+        &stability::long_open_channel::RE100_LONG,
+        &stability::step_re600::CASE,
+        &stability::pulsatile::CASE,
+        &stability::coarse::OPEN_CHANNEL_RE10,
+        &stability::coarse::OPEN_CHANNEL_RE100,
+        &stability::coarse::CYLINDER,
+        &stability::coarse::STEP_RE100,
+        &stability::coarse::STEP_RE389,
+    ]
 }
 
 /// The cases (the candidates instead with `candidates`) whose name contains

@@ -345,7 +345,7 @@ pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSumma
     let every = scene.output.checkpoint_interval.unwrap_or(f64::INFINITY);
     let mut next_checkpoint = sim.time() + every;
     let (start_count, start_step) = (particle_count(sim.particles()), sim.step_count());
-    let mut progress = Progress::new(&scene.name);
+    let mut progress = Progress::resumed(&scene.name, start_step, sim.time());
     let started = Instant::now();
     let mut status = "completed".to_string();
     while sim.time() < scene.run.end_time {

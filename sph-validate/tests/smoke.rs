@@ -1,12 +1,18 @@
-//! Every case, registered or candidate, builds its quick-level set-up and takes a few
+//! Every case, registered, candidate or hard, builds its set-up and takes a few
 //! steps, so that a broken case is caught by `cargo test` without the gate.
 
-use sph_validate::registry::{all_cases, candidate_cases};
+use sph_validate::registry::{all_cases, candidate_cases, stability_cases, Level};
 
 #[test]
 fn every_case_builds_and_steps() {
     for case in all_cases().into_iter().chain(candidate_cases()) {
-        case.smoke().unwrap_or_else(|e| panic!("{}: {e}", case.name()));
+        case.smoke(Level::Quick)
+            .unwrap_or_else(|e| panic!("{}: {e}", case.name()));
+    }
+    // Among them every paper case at the coarse level.
+    for case in stability_cases() {
+        case.smoke(Level::Paper)
+            .unwrap_or_else(|e| panic!("{}: {e}", case.name()));
     }
 }
 
@@ -15,6 +21,7 @@ fn case_names_are_unique_and_usable_as_folders() {
     let mut names: Vec<_> = all_cases()
         .into_iter()
         .chain(candidate_cases())
+        .chain(stability_cases())
         .map(|c| c.name())
         .collect();
     assert!(names

@@ -95,8 +95,9 @@
 //! growing beside the mode. The spline's wider support damps the mode;
 //! the scene keeps it.
 
-use crate::cases::{run_to_end, smoke_steps, write_csv};
+use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Monitored};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
+use crate::health::Health;
 use crate::metrics::{self, interval_mean, shedding};
 use crate::registry::{Case, Check, Cost, Level, Outcome};
 use crate::sweep::{Numerics, Sweep};
@@ -159,21 +160,25 @@ pub static CASE: Cylinder = Cylinder;
 /// 2001 steps of 31 600 particles, 150–250 s on 2 cores.
 ///
 /// Measured, mean C_D over t U/D ∈ [5, 10] against the grid's 1.186
-/// (`sph-validate run` on the scene, `force_wall_2.csv`; 2026-12-17):
-/// D/Δx = 10 about 0.85 (−28 %, the table above, an earlier build), 12
-/// 1.024 (−13.7 %), 15 1.170 (−1.3 %; the gate's run of this build reads
-/// the same four digits), 20 1.236 (+4.2 %), 40 (the paper's, 204 000
-/// particles, one thread, on its way to the paper level's t U/D = 60)
-/// 1.1835 (−0.2 %). The window ends at t U/D = 10
+/// (`sph-validate run` on the scene, `force_wall_2.csv`; 2026-12-17), with
+/// the fluid starting at the background pressure (the scene's
+/// description): D/Δx = 12 1.030 (−13.1 %), 15 1.195 (+0.75 %; the gate's
+/// run), 20 1.244 (+4.9 %). Started at p = 0, 1 % rarefied against the
+/// outflow's level (which the stability suite's health monitor found: max
+/// |ρ − ρ0|/ρ0 1.2 % in the first 30 steps, 0.66 % now), they read 1.024
+/// (−13.7 %), 1.170 (−1.3 %) and 1.236 (+4.2 %), and D/Δx = 40 (the
+/// paper's, 204 000 particles, one thread, on its way to the paper level's
+/// t U/D = 60) 1.1835 (−0.2 %); D/Δx = 10 about 0.85 (−28 %, an earlier
+/// build). The window ends at t U/D = 10
 /// because the grid's drag rises from t U/D ≈ 12 as its triggered shedding
 /// sets in (its mean over [15, 20] is 1.340), which the untriggered SPH
-/// wake does not yet do: over [10, 15] D/Δx = 15 reads −3.5 %, over
-/// [15, 20] −12.3 %. The tolerance, 5 %, is the paper level's for the
-/// shedding's mean C_D: the convergence is not monotone (−13.7, −1.3,
-/// +4.2 % at 12, 15, 20), so the margin over the 1.3 % at 15 is the spread
-/// of the two finest resolutions, not a fifth of the error as for the
-/// steps; a change of the solver as large as the step from 12 to 15
-/// (12 %) fails it.
+/// wake does not yet do: over [10, 15] D/Δx = 15 read −3.5 %, over
+/// [15, 20] −12.3 % (from p = 0). The tolerance, 5 %, is the paper level's
+/// for the shedding's mean C_D: the convergence is not monotone (−13.1,
+/// +0.75, +4.9 % at 12, 15, 20), so the margin over the 0.75 % at 15 is
+/// the spread of the two finest resolutions, not a fifth of the error as
+/// for the steps; a change of the solver as large as the step from 12 to
+/// 15 (14 %) fails it.
 const QUICK: Settings = Settings {
     across: 15,
     end: 10.0,
@@ -182,6 +187,19 @@ const QUICK: Settings = Settings {
         drag: 0.05,
     },
 };
+
+/// The coarse level: the quick level's start-up at D/Δx = 8 (its 15
+/// halved, rounded up), its checks reported.
+const COARSE: Settings = Settings { across: 8, ..QUICK };
+
+/// What `level` runs and must meet.
+fn settings(level: Level) -> Settings {
+    match level {
+        Level::Quick => QUICK,
+        Level::Paper => PAPER,
+        Level::Coarse => COARSE,
+    }
+}
 
 /// The paper level: the shedding at the paper's resolution, within the
 /// paper-level tolerances of DESIGN.md §5.
@@ -217,17 +235,19 @@ impl Case for Cylinder {
     }
 
     fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn Error>> {
-        let lv = match level {
-            Level::Quick => QUICK,
-            Level::Paper => PAPER,
-        };
+        let lv = settings(level);
         let scene = self.scene(lv.across, lv.end)?;
         let label = format!("{} D/Δx = {}", self.name(), lv.across);
-        let Forces { t, cd, cl, cost, sim } = simulate(&scene, &label)?;
+        let Forces { t, cd, cl, run } = simulate(&scene, &label)?;
+        if let Some(stopped) = run.coarse_stop(level, out)? {
+            return Ok(stopped);
+        }
+        let run = run.completed()?;
         std::fs::create_dir_all(out)?;
         let rows = (0..t.len()).map(|k| (t[k], cd[k], cl[k]));
         write_csv(&out.join("forces.csv"), &["t_star", "C_D", "C_L"], rows)?;
-        let figures = figures(out, &sim, &t, &cd, &cl)?;
+        let mut figures = figures(out, &run.sim, &t, &cd, &cl)?;
+        figures.push(run.health.write(out)?);
         let checks = match lv.protocol {
             Protocol::StartUp { window, drag } => start_up_checks(&t, &cd, window, drag)?,
             Protocol::Shedding {
@@ -238,14 +258,15 @@ impl Case for Cylinder {
             } => shedding_checks(&shedding(&t, &cd, &cl, from, SMOOTHING)?, [drag, lift, strouhal]),
         };
         Ok(Outcome {
-            checks,
-            cost,
+            checks: graded(level, checks, &run),
+            cost: run.cost,
             figures,
         })
     }
 
-    fn smoke(&self) -> Result<(), Box<dyn Error>> {
-        smoke_steps(self.scene(QUICK.across, QUICK.end)?.build()?.simulation)
+    fn smoke(&self, level: Level) -> Result<(), Box<dyn Error>> {
+        let lv = settings(level);
+        smoke_steps(self.scene(lv.across, lv.end)?.build()?.simulation)
     }
 }
 
@@ -315,18 +336,18 @@ fn shedding_checks(s: &metrics::Shedding, tolerances: [f64; 3]) -> Vec<Check> {
     checks
 }
 
-/// What a run of the scene leaves: the force coefficients over t U/D, its
-/// cost and its final state.
+/// What a run of the scene leaves: the force coefficients over t U/D, and
+/// the run (its cost, health and final state, or where it stopped).
 struct Forces {
     t: Vec<f64>,
     cd: Vec<f64>,
     cl: Vec<f64>,
-    cost: Cost,
-    sim: Simulation<2>,
+    run: Monitored,
 }
 
-/// Runs `scene` to its end and reads C_D(t) and C_L(t) = 2F/(ρU²D) off the
-/// force history of its cylinder.
+/// Runs `scene` to its end (or a failed step), watched by a [`Health`]
+/// monitor, and reads C_D(t) and C_L(t) = 2F/(ρU²D) off the force history
+/// of its cylinder.
 fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
     let density = scene.parameters.reference_density;
     let built = scene.build()?;
@@ -336,8 +357,9 @@ fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
         .ok_or("the cylinder scene records the force on its cylinder")?
         .1
         .clone();
-    let mut sim = built.simulation;
-    let cost = run_to_end(&mut sim, scene.run.end_time, label, |_| Ok(()))?;
+    let end = scene.run.end_time;
+    let health = Health::new(scene, &built.buffers, &built.simulation, end);
+    let run = run_monitored(built.simulation, health, end, label, |_| Ok(()))?;
     let samples = history.lock().expect("force history").clone();
     let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
     for s in &samples {
@@ -346,7 +368,7 @@ fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
         cd.push(c.x);
         cl.push(c.y);
     }
-    Ok(Forces { t, cd, cl, cost, sim })
+    Ok(Forces { t, cd, cl, run })
 }
 
 impl Sweep for Cylinder {
@@ -372,9 +394,10 @@ impl Sweep for Cylinder {
         let mut scene = self.scene(resolution, PAPER.end)?;
         numerics.apply(&mut scene.parameters);
         let label = format!("{} D/Δx = {resolution}, {}", self.name(), numerics.label());
-        let forces = simulate(&scene, &label)?;
-        let s = shedding(&forces.t, &forces.cd, &forces.cl, SHEDDING_FROM, SMOOTHING)?;
-        Ok((largest_shedding_error(&s), forces.cost))
+        let Forces { t, cd, cl, run } = simulate(&scene, &label)?;
+        let cost = run.completed()?.cost;
+        let s = shedding(&t, &cd, &cl, SHEDDING_FROM, SMOOTHING)?;
+        Ok((largest_shedding_error(&s), cost))
     }
 }
 

@@ -16,8 +16,9 @@
 //! resolution, so that the levels measure the same quantity. The profiles
 //! are sampled at 16 bin centres.
 
-use crate::cases::{run_to_end, smoke_steps, write_csv};
+use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Monitored};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
+use crate::health::Health;
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
 use crate::registry::{Case, Check, Cost, Level, Outcome};
 use crate::sweep::{Numerics, Sweep};
@@ -176,15 +177,15 @@ impl Flow {
 
 /// One sample of the run's history.
 #[derive(Debug, Clone, Copy, serde::Serialize)]
-struct HistoryRow {
+pub(crate) struct HistoryRow {
     /// t√(g/H).
-    t: f64,
+    pub(crate) t: f64,
     /// MSEP at x = H (fraction).
-    msep: f64,
+    pub(crate) msep: f64,
     /// Fluid particles.
-    fluid: usize,
+    pub(crate) fluid: usize,
     /// Fluid mass (kg/m).
-    fluid_mass: f64,
+    pub(crate) fluid_mass: f64,
 }
 
 impl OpenChannel {
@@ -192,6 +193,10 @@ impl OpenChannel {
         match level {
             Level::Quick => self.quick,
             Level::Paper => self.paper,
+            Level::Coarse => Tolerances {
+                across: self.quick.across / 2,
+                ..self.quick
+            },
         }
     }
 
@@ -203,29 +208,45 @@ impl OpenChannel {
         Ok(scene)
     }
 
-    /// Runs `scene` to t√(g/H) = END, sampling the MSEP history every
-    /// t√(g/H) = 1 (the first row at t = 0).
+    /// The case's scene at the paper's resolution run to t√(g/H) = `end`
+    /// (or to a failed step), watched by a [`Health`] monitor, with the
+    /// MSEP history every t√(g/H) = 1: the long run of the stability suite.
+    pub(crate) fn monitored_run(
+        &self,
+        end: f64,
+        label: &str,
+    ) -> Result<(Monitored, Vec<HistoryRow>), Box<dyn Error>> {
+        let scene = self.scene(THE_PAPERS.across, end)?;
+        let flow = Flow::of(&scene.parameters);
+        self.simulate(&scene, &flow, label, end)
+    }
+
+    /// Runs `scene` to t√(g/H) = `end` (or to a failed step), watched by a
+    /// [`Health`] monitor, sampling the MSEP history every t√(g/H) = 1 (the
+    /// first row at t = 0).
     fn simulate(
         &self,
         scene: &Scene,
         flow: &Flow,
         label: &str,
-    ) -> Result<(Simulation<2>, Vec<HistoryRow>, Cost), Box<dyn Error>> {
-        let mut sim = scene.build()?.simulation;
+        end: f64,
+    ) -> Result<(Monitored, Vec<HistoryRow>), Box<dyn Error>> {
+        let built = scene.build()?;
         let msep_points = vertical_line(DEPTH, 0.0, DEPTH, MSEP_POINTS);
-        let mut history = vec![self.history_row(&sim, flow, &msep_points)?];
-        // Samples at t√(g/H) = 1, 2, …, END, each taken at the first step at
+        let mut history = vec![self.history_row(&built.simulation, flow, &msep_points)?];
+        // Samples at t√(g/H) = 1, 2, …, end, each taken at the first step at
         // or after it (to rounding); the run ends with the last.
         let sampled = |t: f64| t * flow.time_unit * (1.0 - 1e-12);
+        let health = Health::new(scene, &built.buffers, &built.simulation, sampled(end));
         let mut next = 1.0;
-        let cost = run_to_end(&mut sim, sampled(END), label, |sim| {
+        let run = run_monitored(built.simulation, health, sampled(end), label, |sim| {
             if sim.time() >= sampled(next) {
                 history.push(self.history_row(sim, flow, &msep_points)?);
                 next += 1.0;
             }
             Ok(())
         })?;
-        Ok((sim, history, cost))
+        Ok((run, history))
     }
 
     fn history_row(
@@ -259,20 +280,29 @@ impl Case for OpenChannel {
         let scene = self.scene(tol.across, END)?;
         let flow = Flow::of(&scene.parameters);
         let label = format!("{} {}×", self.name, tol.across);
-        let (sim, history, cost) = self.simulate(&scene, &flow, &label)?;
+        let (run, history) = self.simulate(&scene, &flow, &label, END)?;
+        if let Some(stopped) = run.coarse_stop(level, out)? {
+            return Ok(stopped);
+        }
+        let run = run.completed()?;
         std::fs::create_dir_all(out)?;
         write_csv(&out.join("history.csv"), &[], &history)?;
-        let profiles = self.profiles(&sim, &flow, out)?;
-        let figures = self.figures(out, &sim, &flow, &history, &profiles)?;
+        let profiles = self.profiles(&run.sim, &flow, out)?;
+        let mut figures = self.figures(out, &run.sim, &flow, &history, &profiles)?;
+        figures.push(run.health.write(out)?);
         Ok(Outcome {
-            checks: self.checks(tol, &history, &profiles, &flow),
-            cost,
+            checks: graded(level, self.checks(tol, &history, &profiles, &flow), &run),
+            cost: run.cost,
             figures,
         })
     }
 
-    fn smoke(&self) -> Result<(), Box<dyn Error>> {
-        smoke_steps(self.scene(self.quick.across, END)?.build()?.simulation)
+    fn smoke(&self, level: Level) -> Result<(), Box<dyn Error>> {
+        smoke_steps(
+            self.scene(self.tolerances(level).across, END)?
+                .build()?
+                .simulation,
+        )
     }
 }
 
@@ -295,8 +325,8 @@ impl Sweep for OpenChannel {
         numerics.apply(&mut scene.parameters);
         let flow = Flow::of(&scene.parameters);
         let label = format!("{} {resolution}×, {}", self.name, numerics.label());
-        let (_, history, cost) = self.simulate(&scene, &flow, &label)?;
-        Ok((max_msep(&history[1..]), cost))
+        let (run, history) = self.simulate(&scene, &flow, &label, END)?;
+        Ok((max_msep(&history[1..]), run.completed()?.cost))
     }
 }
 

@@ -8,7 +8,7 @@
 //! Metrics, against the OpenFOAM grid solutions (mesh S/40, reference-data):
 //! the reattachment length x_r/S, where the bottom-wall shear changes sign
 //! (the shear fitted through the first two rows of fluid,
-//! [`wall_shear_rate`], the sign change found by [`reattachment`]); the
+//! [`wall_shear_rate`], the sign change found by [`crate::metrics::reattachment`]); the
 //! profiles u(y) at x/S = 2.55, 3.57, 4.80, 7.14 (the paper's Figs. 13 and
 //! 17), as relative L2 in units of the reference maximum; the fluid mass from the start to the
 //! end, with the fluid count over time (Figs. 14 and 18). Reported beside
@@ -240,10 +240,11 @@
 //!   resists its own emptying (Re = 389's inflow ran into a jet with
 //!   backflow beside its walls, a particle into the top wall at t = 148).
 
-use crate::cases::{run_to_end, smoke_steps, write_csv};
+use crate::cases::{graded, run_monitored, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
+use crate::health::Health;
 use crate::metrics::{
-    fluid_mass, reattachment, relative_change, relative_l2, streamwise_velocity, wall_shear_rate,
+    fluid_mass, recirculation, relative_change, relative_l2, streamwise_velocity, wall_shear_rate,
 };
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
@@ -254,12 +255,12 @@ use std::error::Error;
 use std::path::Path;
 
 /// Step height S.
-const STEP: f64 = 4.9;
+pub(crate) const STEP: f64 = 4.9;
 /// Inlet channel height h1.
-const INLET: f64 = 5.2;
+pub(crate) const INLET: f64 = 5.2;
 /// The top of the snapshot's colour scale, |u|/U_avg: the inlet parabola
 /// peaks at 1.5.
-const SNAPSHOT_TOP: f64 = 1.6;
+pub(crate) const SNAPSHOT_TOP: f64 = 1.6;
 /// How far downstream of the step the wall line reaches, in S (the outflow
 /// thresholds stand at 19.9 S and 21.3 S).
 const WALL_LINE: f64 = 18.0;
@@ -278,7 +279,7 @@ const HISTORY_SAMPLES: usize = 200;
 /// where the instants of one run spread over 20 % of it. At Re = 100,
 /// steadier, the two runs' means over t = 1500–3000 are 3.4 % apart, their
 /// instants spread over 16 %.
-const REATTACHMENT_SAMPLES: usize = 7;
+pub(crate) const REATTACHMENT_SAMPLES: usize = 7;
 
 /// What a level runs and must meet.
 #[derive(Debug, Clone, Copy)]
@@ -303,7 +304,7 @@ const PAPER: Settings = Settings {
 };
 
 /// The quick level: Δx = S/10 (10.6 particles across the inlet channel).
-const QUICK_SPACING: f64 = STEP / 10.0;
+pub(crate) const QUICK_SPACING: f64 = STEP / 10.0;
 
 /// Re = 100 at the quick level: x_r/S within 6 %, the profiles within
 /// 10 %, the mass error the paper level's 2 %. By the wall shear, averaged
@@ -434,13 +435,18 @@ struct ReattachmentSample {
 type Profile = (f64, Vec<(f64, f64, f64)>);
 
 /// The bottom wall's shear: (x/S, ∂u/∂y · S/U_avg).
-type WallLine = Vec<(f64, f64)>;
+pub(crate) type WallLine = Vec<(f64, f64)>;
 
 impl BackwardFacingStep {
     fn settings(&self, level: Level) -> Settings {
         match level {
             Level::Quick => self.quick,
             Level::Paper => PAPER,
+            // S/5: 5.3 particles across the inlet channel.
+            Level::Coarse => Settings {
+                spacing: Some(2.0 * QUICK_SPACING),
+                ..self.quick
+            },
         }
     }
 
@@ -485,50 +491,6 @@ impl BackwardFacingStep {
             table,
         )?;
         Ok(profiles)
-    }
-
-    /// The bottom wall's shear rate ∂u/∂y · S/U_avg every Δx/2 from the
-    /// step face to [`WALL_LINE`] S ([`wall_shear_rate`] through the fluid
-    /// particles of the first two rows, y < 2Δx, within Δx of the station
-    /// along x).
-    ///
-    /// Decision: the shear itself, as the grid solution's x_r is defined,
-    /// not u sampled one Δx above the wall (this case's first measure).
-    /// Upstream of the reattachment the line u = 0 rises from the wall, so
-    /// u at a height Δx changes sign before τ_w does, by an amount that
-    /// shrinks with Δx; and a kernel sample at that height also averages
-    /// the forward flow above the thin reversed layer. Measured on the
-    /// snapshots of a Re = 389 run at Δx = 0.49 (every 50 from t = 300 to
-    /// 600): x_r/S 6.00 on average by u one Δx above the wall, 6.34 by this
-    /// fit (6.46 with three rows).
-    fn wall_shear_line(&self, sim: &Simulation<2>, u_avg: f64) -> WallLine {
-        let dx = sim.parameters().particle_spacing;
-        let p = sim.particles();
-        let mut beside: Vec<(f64, f64, f64)> = (0..p.len())
-            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-            .map(|i| (p.position[i].x, p.position[i].y, p.velocity[i].x))
-            .filter(|&(x, y, _)| x > -dx && y > 0.0 && y < 2.0 * dx)
-            .collect();
-        beside.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let count = (WALL_LINE * STEP / (0.5 * dx)) as usize;
-        let line: WallLine = (0..=count)
-            .filter_map(|k| {
-                let x = k as f64 * 0.5 * dx;
-                let from = beside.partition_point(|s| s.0 <= x - dx);
-                let to = beside.partition_point(|s| s.0 < x + dx);
-                let shear = wall_shear_rate(beside[from..to].iter().map(|&(_, y, u)| (y, u)))?;
-                Some((x / STEP, shear * STEP / u_avg))
-            })
-            .collect();
-        line
-    }
-
-    /// x_r/S of the flow in `sim` ([`reattachment`] on its wall shear line).
-    fn reattachment_length(&self, sim: &Simulation<2>, u_avg: f64) -> Option<f64> {
-        let (xs, shear): (Vec<f64>, Vec<f64>) = self.wall_shear_line(sim, u_avg).into_iter().unzip();
-        // Bridged over a quarter step height: a sample near zero inside the
-        // bubble does not split it; the corner eddy ends by x/S ≈ 0.5.
-        reattachment(&xs, &shear, 0.25)
     }
 
     fn checks(
@@ -664,6 +626,101 @@ impl BackwardFacingStep {
     }
 }
 
+/// The length of the top wall's recirculation at the end, in S (0 where
+/// there is none), reported beside the grid's (which has none at Re = 100
+/// and 389).
+fn top_bubble_check(sim: &Simulation<2>, u_avg: f64, reynolds: StepReynolds) -> Check {
+    let grid = step_reattachment(reynolds);
+    let length = |bubble: Option<(f64, f64)>| bubble.map_or(0.0, |(start, end)| end - start);
+    let reference = grid
+        .upper_separation_start_over_s
+        .zip(grid.upper_separation_end_over_s);
+    Check::reported(
+        "top wall's recirculation at the end: length / S (0: none)",
+        length(recirculation_on(sim, u_avg, Side::Top)),
+        length(reference),
+        "OpenFOAM, mesh S/40 (reference-data)",
+    )
+}
+
+/// The [`REATTACHMENT_SAMPLES`] instants of the recirculation, equally
+/// spaced over the last half of a run to `end`, the end the last.
+pub(crate) fn last_half(end: f64) -> Vec<f64> {
+    (0..REATTACHMENT_SAMPLES)
+        .map(|k| end * (0.5 + 0.5 * k as f64 / (REATTACHMENT_SAMPLES - 1) as f64))
+        .collect()
+}
+
+/// A wall of the downstream channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Side {
+    /// The bottom wall, y = 0.
+    Bottom,
+    /// The top wall, y = H = S + h1.
+    Top,
+}
+
+impl Side {
+    /// Distance from the wall of a point at height `y`.
+    fn distance(self, y: f64) -> f64 {
+        match self {
+            Side::Bottom => y,
+            Side::Top => STEP + INLET - y,
+        }
+    }
+}
+
+/// A wall's shear rate ∂u/∂n · S/U_avg (n into the fluid: negative where
+/// the flow beside the wall is reversed) every Δx/2 from the step face to
+/// [`WALL_LINE`] S ([`wall_shear_rate`] through the fluid particles of the
+/// first two rows, within 2Δx of the wall, within Δx of the station along
+/// x): (x/S, shear).
+///
+/// Decision: the shear itself, as the grid solution's x_r is defined,
+/// not u sampled one Δx above the wall (this case's first measure).
+/// Upstream of the reattachment the line u = 0 rises from the wall, so
+/// u at a height Δx changes sign before τ_w does, by an amount that
+/// shrinks with Δx; and a kernel sample at that height also averages
+/// the forward flow above the thin reversed layer. Measured on the
+/// snapshots of a Re = 389 run at Δx = 0.49 (every 50 from t = 300 to
+/// 600): x_r/S 6.00 on average by u one Δx above the wall, 6.34 by this
+/// fit (6.46 with three rows).
+pub(crate) fn wall_shear_line(sim: &Simulation<2>, u_avg: f64, side: Side) -> WallLine {
+    let dx = sim.parameters().particle_spacing;
+    let p = sim.particles();
+    let mut beside: Vec<(f64, f64, f64)> = (0..p.len())
+        .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+        .map(|i| (p.position[i].x, side.distance(p.position[i].y), p.velocity[i].x))
+        .filter(|&(x, d, _)| x > -dx && d > 0.0 && d < 2.0 * dx)
+        .collect();
+    beside.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let count = (WALL_LINE * STEP / (0.5 * dx)) as usize;
+    (0..=count)
+        .filter_map(|k| {
+            let x = k as f64 * 0.5 * dx;
+            let from = beside.partition_point(|s| s.0 <= x - dx);
+            let to = beside.partition_point(|s| s.0 < x + dx);
+            let shear = wall_shear_rate(beside[from..to].iter().map(|&(_, d, u)| (d, u)))?;
+            Some((x / STEP, shear * STEP / u_avg))
+        })
+        .collect()
+}
+
+/// The longest recirculation on `side` of the flow in `sim`, (start, end)
+/// in x/S ([`recirculation`] on its wall shear line): on the bottom wall
+/// it ends at x_r/S.
+pub(crate) fn recirculation_on(sim: &Simulation<2>, u_avg: f64, side: Side) -> Option<(f64, f64)> {
+    let (xs, shear): (Vec<f64>, Vec<f64>) = wall_shear_line(sim, u_avg, side).into_iter().unzip();
+    // Bridged over a quarter step height: a sample near zero inside the
+    // bubble does not split it; the corner eddy ends by x/S ≈ 0.5.
+    recirculation(&xs, &shear, 0.25)
+}
+
+/// x_r/S of the flow in `sim`: the end of the bottom wall's recirculation.
+pub(crate) fn reattachment_length(sim: &Simulation<2>, u_avg: f64) -> Option<f64> {
+    recirculation_on(sim, u_avg, Side::Bottom).map(|(_, end)| end)
+}
+
 /// The mean over the stations of ∫ u dy / (U_avg h1), trapezoidal over
 /// each profile's samples: the flux the run carries in units of the case's.
 fn measured_flux(profiles: &[Profile]) -> f64 {
@@ -691,15 +748,14 @@ impl Case for BackwardFacingStep {
         let scene = self.scene(level)?;
         let u_avg = self.mean_inlet_velocity(&scene.parameters);
         let end = scene.run.end_time;
-        let mut sim = scene.build()?.simulation;
-        let mut history = vec![HistoryRow::of(&sim)];
+        let built = scene.build()?;
+        let health = Health::new(&scene, &built.buffers, &built.simulation, end);
+        let mut history = vec![HistoryRow::of(&built.simulation)];
         let interval = end / HISTORY_SAMPLES as f64;
-        let label = format!("{} Δx = {:.3}", self.name, sim.parameters().particle_spacing);
-        let xr_times: Vec<f64> = (0..REATTACHMENT_SAMPLES)
-            .map(|k| end * (0.5 + 0.5 * k as f64 / (REATTACHMENT_SAMPLES - 1) as f64))
-            .collect();
+        let label = format!("{} Δx = {:.3}", self.name, scene.parameters.particle_spacing);
+        let xr_times = last_half(end);
         let mut xr_samples: Vec<ReattachmentSample> = Vec::new();
-        let cost = run_to_end(&mut sim, end, &label, |sim| {
+        let run = run_monitored(built.simulation, health, end, &label, |sim| {
             if sim.time() >= history.len() as f64 * interval * (1.0 - 1e-12) {
                 history.push(HistoryRow::of(sim));
             }
@@ -709,27 +765,34 @@ impl Case for BackwardFacingStep {
             {
                 xr_samples.push(ReattachmentSample {
                     t: sim.time(),
-                    xr_over_s: self.reattachment_length(sim, u_avg),
+                    xr_over_s: reattachment_length(sim, u_avg),
                 });
             }
             Ok(())
         })?;
+        if let Some(stopped) = run.coarse_stop(level, out)? {
+            return Ok(stopped);
+        }
+        let run = run.completed()?;
         std::fs::create_dir_all(out)?;
         write_csv(&out.join("history.csv"), &[], &history)?;
         write_csv(&out.join("reattachment.csv"), &[], &xr_samples)?;
-        let profiles = self.profiles(&sim, u_avg, out)?;
-        let wall = self.wall_shear_line(&sim, u_avg);
+        let profiles = self.profiles(&run.sim, u_avg, out)?;
+        let wall = wall_shear_line(&run.sim, u_avg, Side::Bottom);
         write_csv(&out.join("wall.csv"), &["x_over_S", "shear_S_over_Uavg"], &wall)?;
-        let figures = self.figures(out, &sim, u_avg, (&profiles, &wall, &history))?;
+        let mut figures = self.figures(out, &run.sim, u_avg, (&profiles, &wall, &history))?;
+        figures.push(run.health.write(out)?);
+        let mut checks = self.checks(lv, &xr_samples, &profiles, &history);
+        checks.push(top_bubble_check(&run.sim, u_avg, self.reynolds));
         Ok(Outcome {
-            checks: self.checks(lv, &xr_samples, &profiles, &history),
-            cost,
+            checks: graded(level, checks, &run),
+            cost: run.cost,
             figures,
         })
     }
 
-    fn smoke(&self) -> Result<(), Box<dyn Error>> {
-        smoke_steps(self.scene(Level::Quick)?.build()?.simulation)
+    fn smoke(&self, level: Level) -> Result<(), Box<dyn Error>> {
+        smoke_steps(self.scene(level)?.build()?.simulation)
     }
 }
 

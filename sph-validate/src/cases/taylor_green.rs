@@ -207,6 +207,15 @@ pub static CASE: TaylorGreenCase = TaylorGreenCase;
 /// paper level (200²) keeps the same bound, which the convergence clears.
 const ENERGY_TOLERANCE: f64 = 0.03;
 
+/// Particles per side at `level`: 100² quick, 200² paper, 50² coarse.
+fn side(level: Level) -> usize {
+    match level {
+        Level::Quick => 100,
+        Level::Paper => 200,
+        Level::Coarse => 50,
+    }
+}
+
 impl Case for TaylorGreenCase {
     fn name(&self) -> &'static str {
         "taylor-green"
@@ -217,10 +226,7 @@ impl Case for TaylorGreenCase {
     }
 
     fn run(&self, level: Level, out: &Path) -> Result<Outcome, Box<dyn std::error::Error>> {
-        let n = match level {
-            Level::Quick => 100,
-            Level::Paper => 200,
-        };
+        let n = side(level);
         let case = TaylorGreen::new(n);
         let parameters = case.parameters();
         write_atomic(
@@ -236,21 +242,27 @@ impl Case for TaylorGreenCase {
             &["t", "E_sph_over_E0", "E_exact_over_E0"],
             rows,
         )?;
+        let check = Check::new(
+            &format!("max |E/E_exact − 1| for t U/L ≤ 1, {n}² particles"),
+            trace.max_error(),
+            0.0,
+            ENERGY_TOLERANCE,
+            "analytic (Taylor & Green 1937)",
+        );
+        // The coarse level reports the error; a run that fails errs.
+        let check = match level {
+            Level::Coarse => check.into_reported(),
+            Level::Quick | Level::Paper => check,
+        };
         Ok(Outcome {
-            checks: vec![Check::new(
-                &format!("max |E/E_exact − 1| for t U/L ≤ 1, {n}² particles"),
-                trace.max_error(),
-                0.0,
-                ENERGY_TOLERANCE,
-                "analytic (Taylor & Green 1937)",
-            )],
+            checks: vec![check],
             cost: trace.cost,
             figures: Vec::new(),
         })
     }
 
-    fn smoke(&self) -> Result<(), Box<dyn std::error::Error>> {
-        let case = TaylorGreen::new(100);
+    fn smoke(&self, level: Level) -> Result<(), Box<dyn std::error::Error>> {
+        let case = TaylorGreen::new(side(level));
         super::smoke_steps(case.simulation(case.parameters()))
     }
 }
