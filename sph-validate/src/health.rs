@@ -65,6 +65,15 @@ pub struct HealthSample {
     pub mass_balance: f64,
 }
 
+/// Where the density went furthest from ρ0.
+#[derive(Debug, Clone, Copy, Default)]
+struct WorstDensity {
+    variation: f64,
+    step: u64,
+    id: u64,
+    position: [f64; 2],
+}
+
 /// The monitor of one run.
 pub struct Health {
     solids: Union<2>,
@@ -75,8 +84,8 @@ pub struct Health {
     interval: f64,
     next: f64,
     samples: Vec<HealthSample>,
-    /// max |ρ − ρ0|/ρ0 over every step, and the step where it was reached.
-    worst_density: (f64, u64),
+    /// max |ρ − ρ0|/ρ0 over every step, where and when it was reached.
+    worst_density: WorstDensity,
     /// The most fluid particles in solids at any step.
     worst_in_solids: usize,
 }
@@ -96,7 +105,7 @@ impl Health {
             interval: end / SAMPLES as f64,
             next: 0.0,
             samples: Vec::new(),
-            worst_density: (0.0, 0),
+            worst_density: WorstDensity::default(),
             worst_in_solids: 0,
         };
         health.observe(sim);
@@ -106,9 +115,15 @@ impl Health {
     /// Looks at `sim` after a step: updates the maxima, and stores a sample
     /// when the interval has passed.
     pub fn observe(&mut self, sim: &Simulation<2>) {
-        let variation = self.density_variation(sim.particles());
-        if variation > self.worst_density.0 {
-            self.worst_density = (variation, sim.step_count());
+        let (variation, at) = self.density_variation(sim.particles());
+        if variation > self.worst_density.variation {
+            let p = sim.particles();
+            self.worst_density = WorstDensity {
+                variation,
+                step: sim.step_count(),
+                id: at.map_or(0, |i| p.id[i]),
+                position: at.map_or([f64::NAN; 2], |i| [p.position[i].x, p.position[i].y]),
+            };
         }
         if sim.time() >= self.next {
             self.next += self.interval;
@@ -120,7 +135,7 @@ impl Health {
 
     /// max |ρ − ρ0|/ρ0 over the fluid at any step so far.
     pub fn max_density_variation(&self) -> f64 {
-        self.worst_density.0
+        self.worst_density.variation
     }
 
     /// The stored samples.
@@ -128,12 +143,13 @@ impl Health {
         &self.samples
     }
 
-    fn density_variation(&self, p: &Particles<2>) -> f64 {
+    /// max |ρ − ρ0|/ρ0 over the fluid, and the particle (index) with it.
+    fn density_variation(&self, p: &Particles<2>) -> (f64, Option<usize>) {
         let rho0 = self.reference_density;
         (0..p.len())
             .filter(|&i| p.kind[i] == ParticleKind::Fluid)
-            .map(|i| ((p.density[i] - rho0) / rho0).abs())
-            .fold(0.0, f64::max)
+            .map(|i| (((p.density[i] - rho0) / rho0).abs(), Some(i)))
+            .fold((0.0, None), |a, b| if b.0 > a.0 { b } else { a })
     }
 
     fn sample(&self, sim: &Simulation<2>, density_variation: f64) -> HealthSample {
@@ -179,7 +195,12 @@ impl Health {
     /// [`Health::checks`] with the density's limit `density_limit`, from
     /// `source` (a stability search tells growth from a start's transient).
     pub fn checks_within(&self, density_limit: f64, source: &str) -> Vec<Check> {
-        let (density, at) = self.worst_density;
+        let WorstDensity {
+            variation: density,
+            step,
+            id,
+            position: [x, y],
+        } = self.worst_density;
         let balance = self
             .samples
             .iter()
@@ -188,7 +209,9 @@ impl Health {
         let deepest = self.samples.iter().map(|s| s.deepest).fold(0.0, f64::max);
         let mut checks = vec![
             Check::new(
-                &format!("max |ρ − ρ0|/ρ0 over the fluid, every step (largest at step {at})"),
+                &format!(
+                    "max |ρ − ρ0|/ρ0 over the fluid, every step (largest at step {step}, particle {id} at ({x:.4}, {y:.4}))"
+                ),
                 density,
                 0.0,
                 density_limit,

@@ -80,11 +80,21 @@ const COUNT_TOLERANCE: f64 = 0.01;
 
 /// Re = 10. Both levels run the paper's resolution, 32 across (Δx = H/32,
 /// the paper's H/31.25 rounded to whole rows), to t√(g/H) = 100: 3008
-/// particles, 16 000 steps, about 100 s on 2 cores. Coarser is not
+/// particles, 16 800 steps, about 110 s on 2 cores. Coarser is not
 /// cheaper-but-looser here, it fails: measured (with u and p imposed at the
 /// inflow) at 16 across a particle enters the bed at t√(g/H) = 95.5; at 24
 /// across the MSEP reaches 2.05 % (t√(g/H) = 97) and is 0.107 % at t = 0,
-/// where the bed is within the kernel of the lowest sampling point.
+/// where the bed is within the kernel of the lowest sampling point. (With
+/// u only imposed, 16 across runs to its end, max MSEP 2.3 %: the
+/// stability suite's `coarse-open-channel-re10`.)
+///
+/// The sound speed is 10.5√(gH) (the scene's description): at 10√(gH),
+/// Eq. 4 at equality, the pressure's fluctuations took the bed's density to
+/// 1.003 % of ρ0, past the weakly compressible 1 % (the health monitor's
+/// check); at 10.5√(gH) 0.909 %. The measurements below were made at
+/// 10√(gH); at 10.5√(gH) (2026-12-17) max MSEP 0.102 %, profiles
+/// 0.47 / 0.45 / 0.42 %, count within 0.24 % (Re = 100: 0.015 %, 0.49 %,
+/// 0.44 %).
 ///
 /// Decision (the scene's inflow): Eq. 12's velocity is imposed, its
 /// pressure evolves. A subcritical channel takes one condition at its
@@ -110,7 +120,7 @@ pub static RE10: OpenChannel = OpenChannel {
 };
 
 /// Re = 100. Both levels run the paper's resolution, 32 across, to
-/// t√(g/H) = 100 (3008 particles, 16 000 steps), with the paper-level
+/// t√(g/H) = 100 (3008 particles, 16 800 steps), with the paper-level
 /// tolerances, as Re = 10 does (whose coarser resolutions fail).
 ///
 /// Decision (the scene's ends): u imposed at the inflow, its pressure

@@ -42,12 +42,13 @@ const END: f64 = 5.0;
 const GROWTH_LIMIT: f64 = 0.05;
 /// Halvings of each bracket: 2.5/2⁵ ≈ 0.08 for the leapfrog.
 const ITERATIONS: usize = 5;
-/// The brackets searched: (integrator, stable guess, unstable guess). The
-/// Taylor–Green search (`sph-validate cfl`) found the leapfrog's limit
+/// The brackets searched: (integrator, stable guess, unstable guess), the
+/// upper end at most 3, the largest Courant number the parameters accept.
+/// The Taylor–Green search (`sph-validate cfl`) found the leapfrog's limit
 /// between 1.52 and 1.59 and the RK4's between 2.69 and 2.75.
 const BRACKETS: [(IntegratorChoice, f64, f64); 2] = [
     (IntegratorChoice::Leapfrog, 0.5, 3.0),
-    (IntegratorChoice::RungeKutta4, 1.0, 4.0),
+    (IntegratorChoice::RungeKutta4, 1.0, 3.0),
 ];
 
 /// The stability search on the cylinder.
