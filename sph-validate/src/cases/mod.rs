@@ -51,9 +51,7 @@ impl Monitored {
         };
         Check::new(&metric, reached, 1.0, 0.0, "the run's end")
     }
-}
 
-impl Monitored {
     /// At the coarse level, the outcome of a run that stopped: that it did
     /// not reach its end, with the step and the mechanism, and its health
     /// up to there (`health.csv`, `health.png` in `out`). None for a run
