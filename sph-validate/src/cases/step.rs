@@ -350,6 +350,20 @@ const RE100_QUICK: Settings = Settings {
 /// measure), which would leave some 14 % at the paper's resolution: the
 /// paper level's 5 % is not met (module doc), and this level only guards
 /// what S/10 gives.
+///
+/// The scene's start has the inlet channel's parabola meet the downstream
+/// one at the step face, which rarefies the fluid there by 4 % of ρ0
+/// within three steps (the health monitor's; beyond 1 % for some 40
+/// steps). Started instead with the divergence-free transition of the
+/// Re = 600 scene (`sph_io::scene::VectorField::Transition` over
+/// x ∈ [0, 8S]; 0.1–0.4 % over the start), the gate's run (2026-12-17)
+/// reads x_r/S −25.9 % (instants 4.67, 6.64, 6.69, 7.08, 1.90, 8.75, 5.75)
+/// and the profiles 9.4, 10.1, 14.6 and 8.5 %, the one at x/S = 4.80 past
+/// its 14 %: another trajectory of the unsteady S/10 flow, whose profiles
+/// are taken at the end's instant alone. The scene keeps its start until
+/// the profiles, like x_r/S, are averaged over the last half; its density
+/// also leaves 1 % during the run (1.67 % at step 8041 with the
+/// transition).
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.28,
