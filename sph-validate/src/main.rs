@@ -6,7 +6,7 @@ use sph_core::kernel::KernelChoice;
 use sph_core::params::IntegratorChoice;
 use sph_validate::bench::{self, BenchNumerics, BenchScene};
 use sph_validate::registry::{self, Level};
-use sph_validate::report::{write_report, CaseResult};
+use sph_validate::report::{number, write_report, CaseResult};
 use sph_validate::sweep::{self, Numerics};
 use sph_validate::{cfl, snapshot};
 use std::path::PathBuf;
@@ -393,12 +393,19 @@ fn print_result(r: &CaseResult) {
                 let verdict = match (c.gated, c.passed) {
                     (false, _) => "(reported)".to_string(),
                     (true, passed) => {
-                        format!("± {:.4} {}", c.tolerance, if passed { "pass" } else { "FAIL" })
+                        format!(
+                            "± {} {}",
+                            number(c.tolerance),
+                            if passed { "pass" } else { "FAIL" }
+                        )
                     }
                 };
                 println!(
-                    "{}: {} = {:.4} (reference {:.4} {verdict})",
-                    r.name, c.metric, c.value, c.reference
+                    "{}: {} = {} (reference {} {verdict})",
+                    r.name,
+                    c.metric,
+                    number(c.value),
+                    number(c.reference)
                 );
             }
             println!(

@@ -41,6 +41,22 @@ pub fn write_report(out: &Path, level: Level, results: &[CaseResult]) -> std::io
     )
 }
 
+/// A value as the report and the console show it: whole numbers without
+/// decimals (counts), four decimals in [10⁻³, 10⁶), scientific outside (a
+/// mass balance of 10⁻¹³ against its 10⁻⁹ is not "0.0000 ± 0.0000").
+pub fn number(value: f64) -> String {
+    let magnitude = value.abs();
+    if value == 0.0 || !value.is_finite() {
+        format!("{value}")
+    } else if value.fract() == 0.0 && magnitude < 1e9 {
+        format!("{value:.0}")
+    } else if (1e-3..1e6).contains(&magnitude) {
+        format!("{value:.4}")
+    } else {
+        format!("{value:.3e}")
+    }
+}
+
 fn markdown(level: Level, results: &[CaseResult]) -> String {
     let mut s = String::new();
     let passed = results.iter().filter(|r| r.passed()).count();
@@ -62,16 +78,16 @@ fn markdown(level: Level, results: &[CaseResult]) -> String {
                     let (tolerance, pass) = match (c.gated, c.passed) {
                         (false, _) => ("(reported)".to_string(), "–"),
                         (true, passed) => (
-                            format!("± {:.4}", c.tolerance),
+                            format!("± {}", number(c.tolerance)),
                             if passed { "yes" } else { "**no**" },
                         ),
                     };
                     let _ = writeln!(
                         s,
-                        "| {} | {:.4} | {:.4} | {tolerance} | {} | {pass} |",
+                        "| {} | {} | {} | {tolerance} | {} | {pass} |",
                         c.metric.replace('|', "\\|"),
-                        c.value,
-                        c.reference,
+                        number(c.value),
+                        number(c.reference),
                         c.source.replace('|', "\\|"),
                     );
                 }
@@ -88,4 +104,21 @@ fn markdown(level: Level, results: &[CaseResult]) -> String {
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_keep_counts_whole_and_small_values_visible() {
+        assert_eq!(number(5872.0), "5872");
+        assert_eq!(number(0.0), "0");
+        assert_eq!(number(0.0075), "0.0075");
+        assert_eq!(number(-0.2594), "-0.2594");
+        assert_eq!(number(1.2700001696478457e-13), "1.270e-13");
+        assert_eq!(number(1e-9), "1.000e-9");
+        assert_eq!(number(f64::NAN), "NaN");
+        assert_eq!(number(2.5e7 + 0.5), "2.500e7");
+    }
 }
