@@ -97,7 +97,6 @@
 
 use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Monitored};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::health::Health;
 use crate::metrics::{self, interval_mean, shedding};
 use crate::registry::{Case, Check, Cost, Level, Outcome};
 use crate::sweep::{Numerics, Sweep};
@@ -345,7 +344,7 @@ struct Forces {
     run: Monitored,
 }
 
-/// Runs `scene` to its end (or a failed step), watched by a [`Health`]
+/// Runs `scene` to its end (or a failed step), watched by a [`crate::health::Health`]
 /// monitor, and reads C_D(t) and C_L(t) = 2F/(ρU²D) off the force history
 /// of its cylinder.
 fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
@@ -358,8 +357,7 @@ fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
         .1
         .clone();
     let end = scene.run.end_time;
-    let health = Health::new(scene, &built.buffers, &built.simulation, end);
-    let run = run_monitored(built.simulation, health, end, label, |_| Ok(()))?;
+    let run = run_monitored(scene, built, end, label, |_| Ok(()))?;
     let samples = history.lock().expect("force history").clone();
     let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
     for s in &samples {

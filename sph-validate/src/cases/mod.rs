@@ -9,6 +9,8 @@ use crate::health::Health;
 use crate::progress::Progress;
 use crate::registry::{Check, Cost, Level, Outcome, SMOKE_STEPS};
 use sph_core::prelude::*;
+use sph_io::scene::BuiltScene;
+use sph_io::Scene;
 use std::error::Error;
 use std::path::Path;
 use std::time::Instant;
@@ -89,17 +91,19 @@ pub fn graded(level: Level, checks: Vec<Check>, run: &Monitored) -> Vec<Check> {
     }
 }
 
-/// Steps `sim` until its time reaches `end` (s) or a step fails, each step
-/// observed by `health` and then passed to `after_step`, with a progress
-/// line headed `label`. A failed step ends the run without an error: it is
-/// what a hard case reports.
+/// Steps the simulation `built` from `scene` until its time reaches `end`
+/// (s) or a step fails, each step observed by a [`Health`] monitor and then
+/// passed to `after_step`, with a progress line headed `label`. A failed
+/// step ends the run without an error: it is what a hard case reports.
 pub fn run_monitored(
-    mut sim: Simulation<2>,
-    mut health: Health,
+    scene: &Scene,
+    built: BuiltScene,
     end: f64,
     label: &str,
     mut after_step: impl FnMut(&Simulation<2>) -> Result<(), String>,
 ) -> Result<Monitored, Box<dyn Error>> {
+    let mut health = Health::new(scene, &built.buffers, &built.simulation, end);
+    let mut sim = built.simulation;
     let mut progress = Progress::new(label);
     let particles = sim.particles().len();
     let start = Instant::now();
@@ -145,7 +149,7 @@ pub fn write_csv<T: serde::Serialize>(
 /// The smoke run of a hard case: a few steps of `scene` watched by a
 /// [`Health`] monitor, whose checks must evaluate to numbers (whether they
 /// pass is the case's run to decide: a start-up transient may fail one).
-pub fn smoke_monitored(scene: &sph_io::Scene) -> Result<(), Box<dyn Error>> {
+pub fn smoke_monitored(scene: &Scene) -> Result<(), Box<dyn Error>> {
     let built = scene.build()?;
     let mut health = Health::new(scene, &built.buffers, &built.simulation, scene.run.end_time);
     let mut sim = built.simulation;

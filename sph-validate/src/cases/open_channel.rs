@@ -18,7 +18,6 @@
 
 use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Monitored};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::health::Health;
 use crate::metrics::{fluid_mass, relative_change, relative_l2, streamwise_velocity, vertical_line};
 use crate::registry::{Case, Check, Cost, Level, Outcome};
 use crate::sweep::{Numerics, Sweep};
@@ -219,7 +218,7 @@ impl OpenChannel {
     }
 
     /// The case's scene at the paper's resolution run to t√(g/H) = `end`
-    /// (or to a failed step), watched by a [`Health`] monitor, with the
+    /// (or to a failed step), watched by a [`crate::health::Health`] monitor, with the
     /// MSEP history every t√(g/H) = 1: the long run of the stability suite.
     pub(crate) fn monitored_run(
         &self,
@@ -232,7 +231,7 @@ impl OpenChannel {
     }
 
     /// Runs `scene` to t√(g/H) = `end` (or to a failed step), watched by a
-    /// [`Health`] monitor, sampling the MSEP history every t√(g/H) = 1 (the
+    /// [`crate::health::Health`] monitor, sampling the MSEP history every t√(g/H) = 1 (the
     /// first row at t = 0).
     fn simulate(
         &self,
@@ -247,9 +246,8 @@ impl OpenChannel {
         // Samples at t√(g/H) = 1, 2, …, end, each taken at the first step at
         // or after it (to rounding); the run ends with the last.
         let sampled = |t: f64| t * flow.time_unit * (1.0 - 1e-12);
-        let health = Health::new(scene, &built.buffers, &built.simulation, sampled(end));
         let mut next = 1.0;
-        let run = run_monitored(built.simulation, health, sampled(end), label, |sim| {
+        let run = run_monitored(scene, built, sampled(end), label, |sim| {
             if sim.time() >= sampled(next) {
                 history.push(self.history_row(sim, flow, &msep_points)?);
                 next += 1.0;

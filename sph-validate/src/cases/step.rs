@@ -242,7 +242,6 @@
 
 use crate::cases::{graded, run_monitored, smoke_steps, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::health::Health;
 use crate::metrics::{
     fluid_mass, recirculation, relative_change, relative_l2, streamwise_velocity, wall_shear_rate,
 };
@@ -257,7 +256,7 @@ use std::path::Path;
 /// Step height S.
 pub(crate) const STEP: f64 = 4.9;
 /// Inlet channel height h1.
-pub(crate) const INLET: f64 = 5.2;
+const INLET: f64 = 5.2;
 /// The top of the snapshot's colour scale, |u|/U_avg: the inlet parabola
 /// peaks at 1.5.
 pub(crate) const SNAPSHOT_TOP: f64 = 1.6;
@@ -731,7 +730,7 @@ pub(crate) fn recirculation_on(sim: &Simulation<2>, u_avg: f64, side: Side) -> O
 }
 
 /// x_r/S of the flow in `sim`: the end of the bottom wall's recirculation.
-pub(crate) fn reattachment_length(sim: &Simulation<2>, u_avg: f64) -> Option<f64> {
+fn reattachment_length(sim: &Simulation<2>, u_avg: f64) -> Option<f64> {
     recirculation_on(sim, u_avg, Side::Bottom).map(|(_, end)| end)
 }
 
@@ -763,13 +762,12 @@ impl Case for BackwardFacingStep {
         let u_avg = self.mean_inlet_velocity(&scene.parameters);
         let end = scene.run.end_time;
         let built = scene.build()?;
-        let health = Health::new(&scene, &built.buffers, &built.simulation, end);
         let mut history = vec![HistoryRow::of(&built.simulation)];
         let interval = end / HISTORY_SAMPLES as f64;
         let label = format!("{} Δx = {:.3}", self.name, scene.parameters.particle_spacing);
         let xr_times = last_half(end);
         let mut xr_samples: Vec<ReattachmentSample> = Vec::new();
-        let run = run_monitored(built.simulation, health, end, &label, |sim| {
+        let run = run_monitored(&scene, built, end, &label, |sim| {
             if sim.time() >= history.len() as f64 * interval * (1.0 - 1e-12) {
                 history.push(HistoryRow::of(sim));
             }

@@ -4,7 +4,7 @@
 //! A trial runs the cylinder scene at D/Δx = 10 to t U/D = 5 (through the
 //! inflow's ramp, over t U/D ∈ [0, 1], into the start-up) with the Courant
 //! number fixed; it is stable when it reaches the end and every gated
-//! check of its [`Health`] monitor passes with the density's limit at 5 %
+//! check of its [`crate::health::Health`] monitor passes with the density's limit at 5 %
 //! (no particle in the cylinder or the walls, the mass balance closed),
 //! the Taylor–Green search's criterion (`crate::cfl`): an unstable time
 //! step grows the density past it, where the 1 % of the weakly
@@ -26,7 +26,6 @@ use crate::cases::cylinder::CASE as CYLINDER;
 use crate::cases::{run_monitored, smoke_monitored, write_csv};
 use crate::cfl::bisect;
 use crate::figures::{line_chart, Axes, Series};
-use crate::health::Health;
 use crate::registry::{Case, Check, Cost, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use sph_core::params::IntegratorChoice;
@@ -85,9 +84,8 @@ impl CylinderCfl {
         scene.parameters.integrator = integrator;
         scene.parameters.cfl = Some(cfl);
         let built = scene.build()?;
-        let health = Health::new(&scene, &built.buffers, &built.simulation, scene.run.end_time);
         let label = format!("{} {integrator:?} CFL {cfl:.3}", self.name());
-        let run = run_monitored(built.simulation, health, scene.run.end_time, &label, |_| Ok(()))?;
+        let run = run_monitored(&scene, built, scene.run.end_time, &label, |_| Ok(()))?;
         let mut checks = vec![run.reached()];
         checks.extend(
             run.health

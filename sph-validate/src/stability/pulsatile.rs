@@ -11,7 +11,6 @@
 
 use crate::cases::{run_monitored, smoke_monitored, write_csv};
 use crate::figures::{line_chart, Axes, Series};
-use crate::health::Health;
 use crate::metrics::fluid_mass;
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
@@ -79,7 +78,6 @@ impl Case for Pulsatile {
         let period = std::f64::consts::TAU / omega;
         let end = PERIODS as f64 * period;
         let built = scene.build()?;
-        let health = Health::new(&scene, &built.buffers, &built.simulation, end);
         let sample = |sim: &Simulation<2>| Sample {
             t_over_period: sim.time() / period,
             fluid: sim.particles().count(ParticleKind::Fluid),
@@ -87,18 +85,12 @@ impl Case for Pulsatile {
         };
         let mut samples = vec![sample(&built.simulation)];
         let interval = period / PER_PERIOD as f64;
-        let run = run_monitored(
-            built.simulation,
-            health,
-            end * (1.0 - 1e-12),
-            self.name(),
-            |sim| {
-                if sim.time() >= samples.len() as f64 * interval * (1.0 - 1e-9) {
-                    samples.push(sample(sim));
-                }
-                Ok(())
-            },
-        )?;
+        let run = run_monitored(&scene, built, end * (1.0 - 1e-12), self.name(), |sim| {
+            if sim.time() >= samples.len() as f64 * interval * (1.0 - 1e-9) {
+                samples.push(sample(sim));
+            }
+            Ok(())
+        })?;
         std::fs::create_dir_all(out)?;
         write_csv(&out.join("history.csv"), &[], &samples)?;
         let mut checks = vec![run.reached()];

@@ -15,7 +15,6 @@ use crate::cases::step::{
 };
 use crate::cases::{run_monitored, smoke_monitored, write_csv};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
-use crate::health::Health;
 use crate::registry::{Case, Check, Level, Outcome};
 use plotters::prelude::SeriesLabelPosition;
 use sph_io::Scene;
@@ -91,11 +90,10 @@ impl Case for StepRe600 {
         let scene = self.scene()?;
         let end = scene.run.end_time;
         let built = scene.build()?;
-        let health = Health::new(&scene, &built.buffers, &built.simulation, end);
         let times = last_half(end);
         let mut instants: Vec<Instant> = Vec::new();
         let label = format!("{} Δx = {QUICK_SPACING:.3}", self.name());
-        let run = run_monitored(built.simulation, health, end, &label, |sim| {
+        let run = run_monitored(&scene, built, end, &label, |sim| {
             if times
                 .get(instants.len())
                 .is_some_and(|&t| sim.time() >= t * (1.0 - 1e-12))
