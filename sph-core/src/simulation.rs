@@ -780,10 +780,7 @@ impl<const D: usize> Simulation<D> {
         if self.shift_sums.len() != self.particles.len() {
             return;
         }
-        let p = &self.parameters;
-        // CFL·Ma·(2h)² with CFL = Δt c0/h: 4 U h Δt.
-        let coefficient = 4.0 * p.reference_velocity * p.smoothing_length() * dt;
-        let max_displacement = p.shifting.max_displacement * p.particle_spacing;
+        let (coefficient, max_displacement) = self.shift_scale(dt);
         let (sums, renormalised, surface, eos, periodicity) = (
             &self.shift_sums,
             &self.renormalised,
@@ -827,6 +824,68 @@ impl<const D: usize> Simulation<D> {
                 *pr = p_new;
                 *rho = eos.density(p_new);
             });
+    }
+
+    /// Initial particle packing: `iterations` shifts of Eq. 6–8 applied to
+    /// the fluid at rest, before the first step, with walls, buffers and
+    /// every field but the positions held (no Taylor correction: the state
+    /// is re-imposed at the packed positions by whoever built it). Returns
+    /// the largest displacement of each iteration, in units of Δx.
+    ///
+    /// Decision: a lattice cut by a curved wall leaves its first layer
+    /// unevenly spread against the wall's offset rings, and under a
+    /// background pressure the symmetric pressure term, 2p Σ_j ∇_i W_ij V_j,
+    /// pushes those particles into the gaps at the first steps: a density
+    /// transient of 1.2–1.3 % beside the cylinder within 30 steps
+    /// (D/Δx = 8, 10 and 15), past the weakly compressible 1 %. The shifting
+    /// gradient is the same sum, weighted towards close pairs (Eq. 6), so
+    /// iterating the run's own shift on the still fluid spreads it evenly
+    /// against the walls before the pressure can push it; each iteration is
+    /// the shift of one step at the run's first time step, clamped to
+    /// 0.05Δx (Eq. 8).
+    ///
+    /// Panics if the parameters disable shifting.
+    pub fn pack_fluid(&mut self, iterations: usize) -> Result<Vec<f64>, StepError> {
+        assert!(
+            self.parameters.shifting.enabled,
+            "packing shifts the fluid: enable shifting to pack"
+        );
+        let mut largest = Vec::with_capacity(iterations);
+        for _ in 0..iterations {
+            self.evaluate(true, Terms::SHIFTING)?;
+            largest.push(self.shift_positions(self.time_step()) / self.parameters.particle_spacing);
+        }
+        self.rates_current = false;
+        Ok(largest)
+    }
+
+    /// The displacement of Eq. 6–8 applied to the positions of the shifted
+    /// particles alone; returns the largest.
+    fn shift_positions(&mut self, dt: f64) -> f64 {
+        let (coefficient, max_displacement) = self.shift_scale(dt);
+        let (sums, periodicity) = (&self.shift_sums, &self.periodicity);
+        let Particles { position, kind, .. } = &mut self.particles;
+        position
+            .par_iter_mut()
+            .enumerate()
+            .filter(|(i, _)| kind[*i].is_shifted())
+            .map(|(i, x)| {
+                let dr = shift_displacement(&sums[i].gradient_sum, coefficient, max_displacement, None);
+                *x += dr;
+                periodicity.wrap(x);
+                dr.norm()
+            })
+            .reduce(|| 0.0, f64::max)
+    }
+
+    /// (CFL·Ma·(2h)², 0.05Δx) of Eq. 6 and 8 for a step of `dt`, with
+    /// CFL = Δt c0/h: the coefficient is 4 U h Δt.
+    fn shift_scale(&self, dt: f64) -> (f64, f64) {
+        let p = &self.parameters;
+        (
+            4.0 * p.reference_velocity * p.smoothing_length() * dt,
+            p.shifting.max_displacement * p.particle_spacing,
+        )
     }
 
     /// Integrated particles show their own velocity to the viscous term and

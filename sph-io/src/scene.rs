@@ -44,6 +44,10 @@ pub struct Scene {
     /// Inflow and outflow buffers.
     #[serde(default)]
     pub open_boundaries: Vec<OpenBoundarySpec>,
+    /// Initial particle packing of the fluid before the first step (none if
+    /// absent; [`Packing`]).
+    #[serde(default)]
+    pub packing: Option<Packing>,
     /// How long to run.
     pub run: RunSpec,
     /// What to write.
@@ -210,6 +214,21 @@ pub enum VectorField {
         /// Where it is complete (x).
         end: f64,
     },
+    /// The potential flow of a uniform stream `velocity` past a circular
+    /// cylinder (centre, radius), zero inside it: with z measured from the
+    /// centre and q = u∞ + i v∞, u − i v = q̄ − q R²/z². The flow an
+    /// impulsive start sets up at t = 0⁺: divergence-free and tangent to
+    /// the cylinder, where the stream itself (started at once against the
+    /// no-penetration of the cylinder's face) is a water hammer of
+    /// ρ c0 U, 5 % of ρ0 at the cylinder scene's Ma = 0.05.
+    PastCylinder {
+        /// The cylinder's centre.
+        centre: [f64; 2],
+        /// Its radius.
+        radius: f64,
+        /// The stream far from it.
+        velocity: [f64; 2],
+    },
     /// `field` times min(t/duration, 1): a linear ramp from rest.
     Ramped {
         /// Ramp time (s).
@@ -259,7 +278,24 @@ impl VectorField {
                 let u = (1.0 - w) * upstream.at(x, t).x + w * downstream.at(x, t).x;
                 Vector::<2>::new(u, -slope * (psi_d - psi_u))
             }
+            VectorField::PastCylinder {
+                centre,
+                radius,
+                velocity,
+            } => past_cylinder(x - point(*centre), *radius, point(*velocity)),
             VectorField::Ramped { duration, field } => field.at(x, t) * (t / duration).min(1.0),
+        }
+    }
+
+    /// Refuses a `past_cylinder` field whose radius is not positive.
+    fn validate_cylinder(&self, field: &str) -> Result<(), SceneError> {
+        match self {
+            VectorField::PastCylinder { radius, .. } if !positive(*radius) => Err(refuse(
+                format!("{field}.past_cylinder.radius"),
+                radius,
+                "must be positive",
+            )),
+            _ => Ok(()),
         }
     }
 
@@ -316,9 +352,24 @@ impl VectorField {
                 Ok(())
             }
             VectorField::Ramped { field: inner, .. } => inner.validate(field),
+            VectorField::PastCylinder { .. } => self.validate_cylinder(field),
             VectorField::Uniform(_) | VectorField::Parabolic { .. } => Ok(()),
         }
     }
+}
+
+/// u − i v = q̄ − q R²/z² at z = `r` from the centre of a cylinder of
+/// radius `radius` in the stream q = `stream` (complex numbers written out:
+/// q R²/z² = R² q conj(z²)/|z|⁴); zero inside the cylinder.
+fn past_cylinder(r: Vector<2>, radius: f64, stream: Vector<2>) -> Vector<2> {
+    let r2 = r.norm_squared();
+    if r2 < radius * radius {
+        return Vector::zeros();
+    }
+    let (zr, zi) = (r.x * r.x - r.y * r.y, 2.0 * r.x * r.y);
+    let scale = radius * radius / (r2 * r2);
+    let (mr, mi) = (stream.x * zr + stream.y * zi, stream.y * zr - stream.x * zi);
+    Vector::<2>::new(stream.x - scale * mr, stream.y + scale * mi)
 }
 
 /// One region of fluid on the lattice of spacing Δx through the origin, or
@@ -460,6 +511,22 @@ pub struct OpenBoundarySpec {
     pub hold_flux: bool,
 }
 
+/// Initial particle packing (`Simulation::pack_fluid`): the fluid at rest
+/// is shifted by Eq. 6–8 `iterations` times before the first step, walls
+/// and buffers held, and every region's initial state is then imposed at
+/// the packed positions (each particle keeping its region and volume). For
+/// a lattice cut by a curved wall, whose first layer the background
+/// pressure would otherwise push into the gaps at the wall's rings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Packing {
+    /// Shifts applied (1 to 10 000).
+    pub iterations: usize,
+}
+
+/// The largest number of packing iterations a scene may ask for.
+pub const MAX_PACKING_ITERATIONS: usize = 10_000;
+
 /// How long to run.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -554,6 +621,9 @@ pub struct BuiltScene {
     pub forces: Vec<(String, ForceHistory<2>)>,
     /// (name, bookkeeping series) of each open boundary.
     pub buffers: Vec<(String, BufferLog)>,
+    /// The largest displacement of each packing iteration, in units of Δx
+    /// (empty without [`Scene::packing`]).
+    pub packing: Vec<f64>,
 }
 
 impl Scene {
@@ -653,6 +723,22 @@ impl Scene {
         ] {
             if let Some(dt) = interval.filter(|&dt| !positive(dt)) {
                 return Err(refuse(field, dt, "must be positive"));
+            }
+        }
+        if let Some(packing) = self.packing {
+            if !(1..=MAX_PACKING_ITERATIONS).contains(&packing.iterations) {
+                return Err(refuse(
+                    "packing.iterations",
+                    packing.iterations,
+                    format!("must lie in 1..={MAX_PACKING_ITERATIONS}"),
+                ));
+            }
+            if !self.parameters.shifting.enabled {
+                return Err(refuse(
+                    "packing",
+                    packing,
+                    "packs the fluid by shifting: needs parameters.shifting.enabled",
+                ));
             }
         }
         if self.output.snapshot_every_steps == Some(0) {
@@ -809,7 +895,7 @@ impl Scene {
         self.validate()?;
         let mut buffers = self.open_boundaries();
         let mut particles = Particles::new();
-        self.fill_fluid(&mut particles, &buffers)?;
+        let regions = self.fill_fluid(&mut particles, &buffers)?;
         let (walls, forces) = self.walls(&mut particles);
         self.check_overlap(&particles, &buffers)?;
         let mut logs = Vec::new();
@@ -833,11 +919,48 @@ impl Scene {
         for b in buffers {
             simulation.add_boundary(std::boxed::Box::new(b));
         }
+        let packing = match self.packing {
+            Some(packing) => self.pack(&mut simulation, packing, &regions)?,
+            None => Vec::new(),
+        };
         Ok(BuiltScene {
             simulation,
             forces,
             buffers: logs,
+            packing,
         })
+    }
+
+    /// Packs the fluid ([`Packing`]) and imposes each region's initial state
+    /// at the packed positions, each particle keeping its volume; returns the
+    /// largest displacement of each iteration (units of Δx).
+    fn pack(
+        &self,
+        simulation: &mut Simulation<2>,
+        packing: Packing,
+        regions: &[usize],
+    ) -> Result<Vec<f64>, SceneError> {
+        let largest = simulation
+            .pack_fluid(packing.iterations)
+            .map_err(|e| refuse("packing", packing, format!("the packing failed: {e}")))?;
+        let prm = &self.parameters;
+        let eos = simulation.eos();
+        let pressures: Vec<_> = self.fluid.iter().map(|r| r.pressure.function(prm)).collect();
+        let p = simulation.particles_mut();
+        for i in 0..p.len() {
+            if p.kind[i] != ParticleKind::Fluid {
+                continue;
+            }
+            let k = regions[p.id[i] as usize];
+            let x = p.position[i];
+            let volume = p.mass[i] / p.density[i];
+            p.pressure[i] = pressures[k](&x, 0.0);
+            p.density[i] = eos.density(p.pressure[i]);
+            p.mass[i] = p.density[i] * volume;
+            p.velocity[i] = self.fluid[k].velocity.at(&x, 0.0);
+            p.viscous_velocity[i] = p.velocity[i];
+        }
+        Ok(largest)
     }
 
     fn window(&self) -> Aabb<2> {
@@ -847,12 +970,14 @@ impl Scene {
     /// The fluid of every region, on the lattice of spacing Δx through the
     /// origin (fitted along an axis where its [`Fill`] says), inside the domain, outside every wall and short of every
     /// buffer's far end, with its initial state (density from the pressure by
-    /// the equation of state).
+    /// the equation of state). Returns the region of each fluid particle, by
+    /// id (the fluid is pushed first, so its ids count from 0).
     fn fill_fluid(
         &self,
         particles: &mut Particles<2>,
         buffers: &[OpenBoundary<2>],
-    ) -> Result<(), SceneError> {
+    ) -> Result<Vec<usize>, SceneError> {
+        let mut regions = Vec::new();
         let prm = &self.parameters;
         let dx = prm.particle_spacing;
         let eos = EquationOfState {
@@ -900,7 +1025,7 @@ impl Scene {
             for FluidParticle { position: x, volume } in filled {
                 let p = pressure(&x, 0.0);
                 let rho = eos.density(p);
-                particles.push(Particle {
+                let id = particles.push(Particle {
                     position: x,
                     velocity: region.velocity.at(&x, 0.0),
                     density: rho,
@@ -909,9 +1034,11 @@ impl Scene {
                     kind: ParticleKind::Fluid,
                     group: 0,
                 });
+                debug_assert_eq!(id as usize, regions.len(), "the fluid's ids count from 0");
+                regions.push(k);
             }
         }
-        Ok(())
+        Ok(regions)
     }
 
     /// The walls (groups 1, 2, …) with their particles, to the depth of the

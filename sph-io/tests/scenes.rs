@@ -177,7 +177,9 @@ fn a_mach_number_may_stand_for_the_sound_speed() {
 
 #[test]
 fn the_cylinder_scene_builds_the_paper_case_and_runs() {
-    let scene = repository_scene("cylinder_re200.json");
+    let mut scene = repository_scene("cylinder_re200.json");
+    // The lattice's counts; the packing is tested at a coarser Δx below.
+    scene.as_object_mut().unwrap().remove("packing");
     let mut sim = build(&scene).expect("the scene builds");
     let p = sim.particles();
     let fluid = p.count(ParticleKind::Fluid);
@@ -190,6 +192,72 @@ fn the_cylinder_scene_builds_the_paper_case_and_runs() {
     for _ in 0..2 {
         sim.step().expect("the cylinder runs");
     }
+}
+
+/// The largest |ρ − ρ0|/ρ0 of the fluid over the cylinder scene's first
+/// 160 steps at D/Δx = 10 (past the end of the inflow's ramp, step 134),
+/// with or without its packing, and the packing's last displacement (Δx).
+fn cylinder_start(packed: bool) -> (f64, f64) {
+    let mut scene = repository_scene("cylinder_re200.json");
+    if !packed {
+        scene.as_object_mut().unwrap().remove("packing");
+    }
+    let built = Scene::from_json(&scene.to_string(), "cylinder")
+        .unwrap()
+        .with_particle_spacing(0.01)
+        .build()
+        .unwrap();
+    let (mut sim, last) = (built.simulation, built.packing.last().copied().unwrap_or(0.0));
+    let mut worst: f64 = 0.0;
+    for _ in 0..160 {
+        sim.step().expect("the cylinder runs");
+        let p = sim.particles();
+        worst = (0..p.len())
+            .filter(|&i| p.kind[i] == ParticleKind::Fluid)
+            .map(|i| (p.density[i] / 1000.0 - 1.0).abs())
+            .fold(worst, f64::max);
+    }
+    (worst, last)
+}
+
+/// The packing settles, imposes the start (at rest, p = p_b) at the packed
+/// positions, and keeps the start within the weakly compressible 1 %:
+/// measured 0.45 % packed against 1.22 % on the bare lattice, whose first
+/// layer beside the cylinder p_b pushes into the gaps at its wall rings.
+#[test]
+fn the_packed_cylinder_start_stays_within_the_weakly_compressible_limit() {
+    let scene = Scene::from_json(&repository_scene("cylinder_re200.json").to_string(), "cylinder")
+        .unwrap()
+        .with_particle_spacing(0.01);
+    let built = scene.build().unwrap();
+    assert_eq!(built.packing.len(), 100);
+    let p = built.simulation.particles();
+    for i in (0..p.len()).filter(|&i| p.kind[i] == ParticleKind::Fluid) {
+        assert_eq!(
+            (p.pressure[i], p.velocity[i].norm()),
+            (4000.0, 0.0),
+            "particle {}",
+            p.id[i]
+        );
+    }
+    let (packed, last) = cylinder_start(true);
+    let (bare, _) = cylinder_start(false);
+    assert!(last < 0.005, "the packing's last shift {last} Δx: not settled");
+    assert!(packed < 0.01, "packed start: max |ρ − ρ0|/ρ0 = {packed}");
+    assert!(bare > 2.0 * packed, "bare lattice {bare} against packed {packed}");
+}
+
+/// A packing the scene cannot do is refused before anything runs.
+#[test]
+fn a_packing_without_iterations_or_shifting_is_refused() {
+    let mut scene = repository_scene("cylinder_re200.json");
+    scene["packing"]["iterations"] = json!(0);
+    let e = refused(&scene);
+    assert_eq!(e.field, "packing.iterations", "{e}");
+    scene["packing"]["iterations"] = json!(100);
+    scene["parameters"]["shifting"] = json!({ "enabled": false, "max_displacement": 0.05 });
+    let e = refused(&scene);
+    assert!(e.field == "packing" && e.allowed.contains("shifting"), "{e}");
 }
 
 /// The steps of §4.3: about the paper's particle counts (44 550 and 26 160;
@@ -403,4 +471,44 @@ fn a_transition_between_unequal_fluxes_is_refused() {
         "start": 0.0, "end": 1.0
     }});
     assert!(refused(&scene).allowed.contains("parabolic profiles across y"));
+}
+
+/// The impulsive start's potential flow past a cylinder: divergence-free,
+/// tangent to the cylinder, 2U at its shoulders, the stream far from it,
+/// zero inside; for a stream in any direction.
+#[test]
+fn the_potential_flow_past_a_cylinder_is_divergence_free_and_tangent_to_it() {
+    use sph_io::scene::VectorField;
+    for stream in [[1.0, 0.0], [0.6, -0.8]] {
+        let field: VectorField = serde_json::from_value(json!({"past_cylinder": {
+            "centre": [0.5, 0.4], "radius": 0.05, "velocity": stream
+        }}))
+        .unwrap();
+        let at = |x: f64, y: f64| field.at(&Vector::<2>::new(0.5 + x, 0.4 + y), 0.0);
+        let eps = 1e-7;
+        for &(x, y) in &[(0.06, 0.01), (-0.03, 0.07), (0.2, -0.1), (-0.05, -0.05)] {
+            let divergence =
+                (at(x + eps, y).x - at(x - eps, y).x + at(x, y + eps).y - at(x, y - eps).y) / (2.0 * eps);
+            assert!(divergence.abs() < 1e-6, "div u = {divergence} at ({x}, {y})");
+        }
+        for k in 0..12 {
+            let theta = k as f64 * std::f64::consts::PI / 6.0;
+            let n = Vector::<2>::new(theta.cos(), theta.sin());
+            let u = at(0.05 * n.x * (1.0 + 1e-12), 0.05 * n.y * (1.0 + 1e-12));
+            assert!(u.dot(&n).abs() < 1e-9, "u·n = {} at θ = {theta}", u.dot(&n));
+        }
+        let u_far = at(1e4, 3e4);
+        assert!((u_far.x - stream[0]).abs() < 1e-9 && (u_far.y - stream[1]).abs() < 1e-9);
+        assert_eq!(at(0.01, 0.02), Vector::<2>::zeros());
+    }
+    let field: VectorField = serde_json::from_value(
+        json!({"past_cylinder": {"centre": [0.0, 0.0], "radius": 1.0, "velocity": [1.0, 0.0]}}),
+    )
+    .unwrap();
+    assert_relative_eq!(field.at(&Vector::<2>::new(0.0, 1.0), 0.0).x, 2.0, epsilon = 1e-12);
+    let mut scene = repository_scene("cylinder_re200.json");
+    scene["fluid"][0]["velocity"] =
+        json!({"past_cylinder": {"centre": [0.5, 0.4], "radius": 0.0, "velocity": [1.0, 0.0]}});
+    let e = refused(&scene);
+    assert_eq!(e.field, "fluid[0].velocity.past_cylinder.radius", "{e}");
 }

@@ -77,6 +77,8 @@ impl BenchScene {
             }
         };
         numerics.apply(&mut scene.parameters);
+        // The bench times steps; the packing before them is set-up.
+        scene.packing = None;
         Ok(scene.build()?.simulation)
     }
 

@@ -55,6 +55,15 @@ impl Check {
         }
     }
 
+    /// This check with its metric prefixed by `label` ("label: metric"),
+    /// for a case that runs a check's subject more than once.
+    pub fn labelled(self, label: &str) -> Self {
+        Self {
+            metric: format!("{label}: {}", self.metric),
+            ..self
+        }
+    }
+
     /// This check reported instead of gated.
     pub fn into_reported(self) -> Self {
         Self {
@@ -166,6 +175,7 @@ pub fn candidate_cases() -> Vec<&'static dyn Case> {
 pub fn stability_cases() -> Vec<&'static dyn Case> {
     vec![
         &stability::cylinder_cfl::CASE,
+        &stability::cylinder_impulsive::CASE,
         &stability::long_open_channel::RE10_LONG,
         &stability::long_open_channel::RE100_LONG,
         &stability::step_re600::CASE,

@@ -320,8 +320,20 @@ fn save(path: &Path, sim: &Simulation<2>, outputs: &Outputs, next_snapshot: f64)
 /// run can be stopped at any moment and resumed, or extended by raising its
 /// end time; a run that goes unstable keeps its last good checkpoint.
 pub fn run_scene(scene_path: &Path, out: &Path, resume: bool) -> Result<RunSummary, String> {
-    let scene = Scene::read(scene_path).map_err(|e| e.to_string())?;
+    let mut scene = Scene::read(scene_path).map_err(|e| e.to_string())?;
+    if resume {
+        // The checkpoint holds the packed positions.
+        scene.packing = None;
+    }
     let mut built = scene.build().map_err(|e| e.to_string())?;
+    if let Some(last) = built.packing.last() {
+        eprintln!(
+            "{}: fluid packed by {} shifts, the last at most {} Δx",
+            scene.name,
+            built.packing.len(),
+            crate::report::number(*last)
+        );
+    }
     let folder = out.join(&scene.name);
     let checkpoint_path = folder.join("checkpoint.json");
     let interval = scene.output.snapshot_interval;

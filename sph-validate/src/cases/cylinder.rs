@@ -143,10 +143,10 @@ enum Protocol {
 /// Start (t U/D) of the paper level's shedding statistics, and the sweep's:
 /// the grid's C_L peaks are within 6 % of their final 0.793 from there
 /// (0.751 over t U/D ∈ [30, 31]).
-const SHEDDING_FROM: f64 = 30.0;
+pub(crate) const SHEDDING_FROM: f64 = 30.0;
 
 /// Smoothing width (D/U) of the shedding statistics (`metrics::shedding`).
-const SMOOTHING: f64 = 0.25;
+pub(crate) const SMOOTHING: f64 = 0.25;
 
 /// The cylinder case.
 pub struct Cylinder;
@@ -158,11 +158,14 @@ pub static CASE: Cylinder = Cylinder;
 /// resolution whose start-up and shedding approach the grid's (module doc),
 /// 2001 steps of 31 600 particles, 150–250 s on 2 cores.
 ///
-/// Measured, mean C_D over t U/D ∈ [5, 10] against the grid's 1.186
-/// (`sph-validate run` on the scene, `force_wall_2.csv`; 2026-12-17), with
+/// Measured, mean C_D over t U/D ∈ [5, 10] against the grid's 1.186, with
+/// the fluid packed before the start (the scene's `packing`; 2026-12-21):
+/// D/Δx = 12 1.013 (−14.6 %; `sph-validate run`, `force_wall_2.csv`), 15
+/// 1.180 (−0.51 %; the gate's run, whose max |ρ − ρ0|/ρ0 fell from 1.31 %
+/// at step 23 to 0.50 %); D/Δx = 20 not re-run. Unpacked, with
 /// the fluid starting at the background pressure (the scene's
-/// description): D/Δx = 12 1.030 (−13.1 %), 15 1.195 (+0.75 %; the gate's
-/// run), 20 1.244 (+4.9 %). Started at p = 0, 1 % rarefied against the
+/// description; 2026-12-17): D/Δx = 12 1.030 (−13.1 %), 15 1.195 (+0.75 %),
+/// 20 1.244 (+4.9 %). Started at p = 0, 1 % rarefied against the
 /// outflow's level (which the stability suite's health monitor found: max
 /// |ρ − ρ0|/ρ0 1.2 % in the first 30 steps, 0.66 % now), they read 1.024
 /// (−13.7 %), 1.170 (−1.3 %) and 1.236 (+4.2 %), and D/Δx = 40 (the
@@ -174,7 +177,7 @@ pub static CASE: Cylinder = Cylinder;
 /// wake does not yet do: over [10, 15] D/Δx = 15 read −3.5 %, over
 /// [15, 20] −12.3 % (from p = 0). The tolerance, 5 %, is the paper level's
 /// for the shedding's mean C_D: the convergence is not monotone (−13.1,
-/// +0.75, +4.9 % at 12, 15, 20), so the margin over the 0.75 % at 15 is
+/// +0.75, +4.9 % at 12, 15, 20 unpacked), so the margin over the error at 15 is
 /// the spread of the two finest resolutions, not a fifth of the error as
 /// for the steps; a change of the solver as large as the step from 12 to
 /// 15 (14 %) fails it.
@@ -217,11 +220,15 @@ impl Cylinder {
     /// The scene at D/Δx = `across`, run to t U/D = `end`.
     pub fn scene(&self, across: usize, end: f64) -> Result<Scene, Box<dyn Error>> {
         let text = include_str!("../../../scenes/cylinder_re200.json");
-        let mut scene =
-            Scene::from_json(text, "cylinder_re200.json")?.with_particle_spacing(DIAMETER / across as f64);
-        scene.run.end_time = end * DIAMETER / SPEED;
-        Ok(scene)
+        scaled(Scene::from_json(text, "cylinder_re200.json")?, across, end)
     }
+}
+
+/// A scene of the cylinder's channel at D/Δx = `across`, run to t U/D = `end`.
+pub(crate) fn scaled(scene: Scene, across: usize, end: f64) -> Result<Scene, Box<dyn Error>> {
+    let mut scene = scene.with_particle_spacing(DIAMETER / across as f64);
+    scene.run.end_time = end * DIAMETER / SPEED;
+    Ok(scene)
 }
 
 impl Case for Cylinder {
@@ -337,17 +344,21 @@ fn shedding_checks(s: &metrics::Shedding, tolerances: [f64; 3]) -> Vec<Check> {
 
 /// What a run of the scene leaves: the force coefficients over t U/D, and
 /// the run (its cost, health and final state, or where it stopped).
-struct Forces {
-    t: Vec<f64>,
-    cd: Vec<f64>,
-    cl: Vec<f64>,
-    run: Monitored,
+pub(crate) struct Forces {
+    /// t U/D of each sample.
+    pub t: Vec<f64>,
+    /// C_D of each sample.
+    pub cd: Vec<f64>,
+    /// C_L of each sample.
+    pub cl: Vec<f64>,
+    /// The run.
+    pub run: Monitored,
 }
 
 /// Runs `scene` to its end (or a failed step), watched by a [`crate::health::Health`]
 /// monitor, and reads C_D(t) and C_L(t) = 2F/(ρU²D) off the force history
 /// of its cylinder.
-fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
+pub(crate) fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
     let density = scene.parameters.reference_density;
     let built = scene.build()?;
     let history = built

@@ -359,8 +359,15 @@ const RE100_QUICK: Settings = Settings {
 /// reads x_r/S −25.9 % (instants 4.67, 6.64, 6.69, 7.08, 1.90, 8.75, 5.75)
 /// and the profiles 9.4, 10.1, 14.6 and 8.5 %, the one at x/S = 4.80 past
 /// its 14 %: another trajectory of the unsteady S/10 flow, whose profiles
-/// are taken at the end's instant alone. The scene keeps its start until
-/// the profiles, like x_r/S, are averaged over the last half; its density
+/// are taken at the end's instant alone. Averaging the profiles over the
+/// seven instants of x_r/S does not cure that (measured 2026-12-21 on the
+/// gate's run with the scene's own start): 8.3, 10.6, 15.8 and 18.4 %,
+/// against 7.5, 9.6, 10.1 and 11.4 % at the end, since the bubble still
+/// grows through the last half (instants 5.95 at t = 300 to 6.26 at 600;
+/// at S/15 still rising at t = 600, module doc) and the mean mixes that
+/// growth into the profiles behind it (x/S = 4.80, 7.14); at Re = 100,
+/// steady, the mean read 6.2–7.6 % against the end's 5.8–7.1 %. So the
+/// profiles stay the end's, and the scene keeps its start; its density
 /// also leaves 1 % during the run (1.67 % at step 8041 with the
 /// transition).
 const RE389_QUICK: Settings = Settings {

@@ -8,11 +8,11 @@
 //! (no particle in the cylinder or the walls, the mass balance closed),
 //! the Taylor–Green search's criterion (`crate::cfl`): an unstable time
 //! step grows the density past it, where the 1 % of the weakly
-//! compressible limit would also catch the start's transient beside the
-//! cylinder (1.2–1.3 % within 30 steps at any Courant number, from the
-//! background pressure's push on the lattice's irregularity beside the
-//! cylinder's rings). The runs at the default Courant numbers are gated on
-//! the 1 % besides. The
+//! compressible limit caught the start's transient beside the cylinder
+//! before the scene packed its fluid (1.2–1.3 % within 30 steps at any
+//! Courant number, from the background pressure's push on the lattice's
+//! irregularity beside the cylinder's rings; `Scene::packing`). The runs
+//! at the default Courant numbers are gated on the 1 % besides. The
 //! time step's acoustic bound Δt = CFL h/c0 scales with h, so the limit
 //! found at D/Δx = 10 holds at the finer resolutions within the step's
 //! other bounds; t U/D = 5 is some 300 steps at the defaults, long enough

@@ -10,6 +10,7 @@
 
 pub mod coarse;
 pub mod cylinder_cfl;
+pub mod cylinder_impulsive;
 pub mod long_open_channel;
 pub mod pulsatile;
 pub mod step_re600;
