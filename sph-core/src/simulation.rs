@@ -844,6 +844,15 @@ impl<const D: usize> Simulation<D> {
     /// the shift of one step at the run's first time step, clamped to
     /// 0.05Δx (Eq. 8).
     ///
+    /// Decision: the boundaries' shift constraints (the walls' "never
+    /// towards the wall", `sph_boundary::Wall`) are not applied while
+    /// packing: they are what keeps those gaps open (with them, packing at
+    /// D/Δx = 15 moved no particle more than 0.009Δx and the start still
+    /// reached 1.32 %). The wall particles are in the sum and hold the fluid
+    /// off: after packing, the fluid particle nearest the cylinder stands
+    /// 0.41–0.45Δx from its surface (D/Δx = 8, 10, 15), and the start stays
+    /// within 0.26–0.73 %.
+    ///
     /// Panics if the parameters disable shifting.
     pub fn pack_fluid(&mut self, iterations: usize) -> Result<Vec<f64>, StepError> {
         assert!(
