@@ -118,7 +118,9 @@ impl Case for CylinderImpulsive {
         let ramped = simulate(&ramped_scene, &format!("{} ramped", self.name()))?;
         std::fs::create_dir_all(out)?;
         let mut checks = Vec::new();
-        for (label, forces) in [("impulsive", &impulsive), ("ramped", &ramped)] {
+        let runs = [("impulsive", &impulsive), ("ramped", &ramped)];
+        let mut figures = vec![lift_figure(out, runs)?];
+        for (label, forces) in runs {
             let rows = (0..forces.t.len()).map(|k| (forces.t[k], forces.cd[k], forces.cl[k]));
             write_csv(
                 &out.join(format!("forces_{label}.csv")),
@@ -127,12 +129,6 @@ impl Case for CylinderImpulsive {
             )?;
             checks.push(forces.run.reached().labelled(label));
             checks.extend(forces.run.health.checks().into_iter().map(|c| c.labelled(label)));
-        }
-        let mut figures = vec![lift_figure(
-            out,
-            [("impulsive", &impulsive), ("ramped", &ramped)],
-        )?];
-        for (label, forces) in [("impulsive", &impulsive), ("ramped", &ramped)] {
             let folder = out.join(label);
             std::fs::create_dir_all(&folder)?;
             figures.push(format!("{label}/{}", forces.run.health.write(&folder)?));
