@@ -16,7 +16,8 @@
 //!   past the far end, or as soon as it is past the far end and turns back
 //!   (the paper's outflow, which deletes at s > R; at an inflow, the
 //!   backflow leaving upstream);
-//! - a fluid particle that entered the buffer (0 < s ≤ R) becomes a buffer
+//! - a fluid particle that entered the buffer (0 < s ≤ R, within the
+//!   extent widened by Δx/2: `OpenBoundary::receives`) becomes a buffer
 //!   particle (the paper's outflow; at an inflow, the backflow of a reversed
 //!   flow, the limitation stated in the paper's conclusion), a guided
 //!   buffer's on its nearest track;
@@ -551,6 +552,26 @@ impl<const D: usize> OpenBoundary<D> {
     pub fn contains(&self, x: &Point<D>) -> bool {
         let s = self.threshold.signed_distance(x);
         s > 0.0 && s <= self.width && self.threshold.spans(x)
+    }
+
+    /// Whether a fluid particle at `x` has entered the buffer during the run:
+    /// 0 < s ≤ R, within the threshold's extent widened by Δx/2 either side.
+    ///
+    /// Decision: a threshold's extent ends at the surfaces of the walls that
+    /// bound its duct, and these lie Δx/2 in front of the walls' first layer;
+    /// a fluid particle carried along a wall may cross that surface by up to
+    /// [`crate::walls::PENETRATION_DEPTH`] of Δx without a leak. One that
+    /// crossed the threshold there, outside the bare extent, stayed fluid
+    /// inside the buffer, beside particles that move along n only, and
+    /// nothing held it: at the outflow of the backward-facing step at S/5
+    /// (Re = 100) a fluid particle of the top row crossed at 0.0017 above
+    /// the top wall's surface and drifted into the wall 0.8 S downstream
+    /// (the run stopped at t = 1720). Widened by the whole gap to the first
+    /// wall layer, the claim takes every particle still in the duct.
+    pub fn receives(&self, x: &Point<D>, spacing: f64) -> bool {
+        let s = self.threshold.signed_distance(x);
+        let d = x - self.threshold.point;
+        s > 0.0 && s <= self.width && self.threshold.across(&d) <= self.threshold.half_width + 0.5 * spacing
     }
 
     /// Makes every fluid particle inside the buffer one of its particles
@@ -1340,7 +1361,7 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
                 } else if s > self.width - 0.5 * spacing {
                     far.push(i);
                 }
-            } else if particles.kind[i] == ParticleKind::Fluid && self.contains(&x) {
+            } else if particles.kind[i] == ParticleKind::Fluid && self.receives(&x, spacing) {
                 if self.guides() {
                     self.onto_nearest_track(particles, i);
                 }

@@ -4,7 +4,9 @@
 //! its track, where that track is short); of two closer than Δx/4 the one
 //! nearer the threshold stays; one past the far end is deleted exactly once,
 //! when an image takes its place; a fluid particle that enters a buffer
-//! joins it (a guided one on its nearest track); prescribed quantities hold against the rates; a developed
+//! joins it (a guided one on its nearest track; one beside its duct's walls,
+//! up to Δx/2 past their surface, too); prescribed quantities hold against
+//! the rates; a developed
 //! outflow takes the fluid's profile beside it; an inflow holding its flux
 //! keeps the start's mean u·n; every buffer
 //! particle has one image R beyond it; a free-surface level sets the
@@ -344,6 +346,34 @@ fn taken_in(mut inlet: OpenBoundary<2>) -> (Vector<2>, Vector<2>, ParticleKind) 
         particles.velocity[slot],
         particles.kind[slot],
     )
+}
+
+/// Whether a fluid particle just inside the outflow at height `y` joins
+/// it, for a buffer whose extent is y ∈ [0, 1] (the surfaces of the walls
+/// of its duct).
+fn joins_a_duct_outflow(y: f64) -> bool {
+    let (prm, periodic) = (parameters(), Periodicity::none());
+    let ctx = context(&prm, &periodic, 0.0);
+    let mut particles = Particles::new();
+    let entering = particles.push(particle(1.01, y, ParticleKind::Fluid, 0));
+    let threshold = Threshold::new(Vector::<2>::new(1.0, 0.5), Vector::<2>::new(1.0, 0.0)).within(0.5);
+    let mut outlet = OpenBoundary::new("outlet", BufferRole::Outflow, 2, threshold, R);
+    outlet.after_shifting(&mut particles, &ctx).unwrap();
+    let slot = particles.id.iter().position(|&id| id == entering).unwrap();
+    particles.kind[slot] == ParticleKind::Outflow
+}
+
+#[test]
+fn fluid_entering_a_duct_outflow_beside_its_walls_joins_it() {
+    assert!(joins_a_duct_outflow(0.5));
+    // Crossing a wall's surface by less than the gap to its first layer
+    // (Δx/2) is still inside the duct.
+    assert!(joins_a_duct_outflow(1.0 + 0.01 * DX));
+    assert!(joins_a_duct_outflow(-0.45 * DX));
+    assert!(
+        !joins_a_duct_outflow(1.0 + 0.55 * DX),
+        "past the wall's first layer"
+    );
 }
 
 #[test]
