@@ -565,7 +565,7 @@ impl<const D: usize> OpenBoundary<D> {
     /// inside the buffer, beside particles that move along n only, and
     /// nothing held it: at the outflow of the backward-facing step at S/5
     /// (Re = 100) a fluid particle of the top row crossed at 0.0017 above
-    /// the top wall's surface and drifted into the wall 0.8 S downstream
+    /// the top wall's surface and drifted into the wall 0.8Δx downstream
     /// (the run stopped at t = 1720). Widened by the whole gap to the first
     /// wall layer, the claim takes every particle still in the duct.
     pub fn receives(&self, x: &Point<D>, spacing: f64) -> bool {
