@@ -550,8 +550,7 @@ impl<const D: usize> OpenBoundary<D> {
 
     /// Whether `x` is in the buffer: 0 < s ≤ R, within the threshold's extent.
     pub fn contains(&self, x: &Point<D>) -> bool {
-        let s = self.threshold.signed_distance(x);
-        s > 0.0 && s <= self.width && self.threshold.spans(x)
+        self.holds(x, 0.0)
     }
 
     /// Whether a fluid particle at `x` has entered the buffer during the run:
@@ -569,9 +568,14 @@ impl<const D: usize> OpenBoundary<D> {
     /// (the run stopped at t = 1720). Widened by the whole gap to the first
     /// wall layer, the claim takes every particle still in the duct.
     pub fn receives(&self, x: &Point<D>, spacing: f64) -> bool {
+        self.holds(x, 0.5 * spacing)
+    }
+
+    /// 0 < s ≤ R, within the threshold's extent widened by `margin` either side.
+    fn holds(&self, x: &Point<D>, margin: f64) -> bool {
         let s = self.threshold.signed_distance(x);
-        let d = x - self.threshold.point;
-        s > 0.0 && s <= self.width && self.threshold.across(&d) <= self.threshold.half_width + 0.5 * spacing
+        let across = self.threshold.across(&(x - self.threshold.point));
+        s > 0.0 && s <= self.width && across <= self.threshold.half_width + margin
     }
 
     /// Makes every fluid particle inside the buffer one of its particles
