@@ -1,6 +1,9 @@
 //! The backward-facing step in the same geometry at Re = 600
 //! (`scenes/backward_facing_step_re600.json`: the Re = 389 scene with
-//! ν = U_avg·2h1/600), at the quick level's S/10 to t = 600 (some 82 S/U_avg):
+//! ν = U_avg·2h1/600 and the inflow's developed parabola prescribed for the
+//! whole run, as the 2-D solutions it is compared with have it; the scene's
+//! description gives the measured reason), at the quick level's S/10 to
+//! t = 600 (some 82 S/U_avg):
 //! it must run to its end healthy, with the recirculation that opens on the
 //! top wall at this Reynolds number resolved (a reversed run of the top
 //! wall's shear that ends inside the wall line, at each of the seven
