@@ -386,13 +386,30 @@ impl<const D: usize> CellGrid<D> {
     /// meet the chord [x₀ − c, x₀ + c], c = √(R² − g²), and those form one
     /// contiguous run of `order` (two or three where it wraps a period, one
     /// per image). Every particle within R of `x` is in a visited cell.
+    /// `rows` is scratch space ([`CellGrid::stencil_rows`]).
     #[inline]
     fn for_each_stencil_run(
         &self,
         x: &Vector<D>,
         cell: u32,
+        rows: &mut Vec<StencilRow<D>>,
         mut visit: impl FnMut(std::ops::Range<usize>, &Vector<D>),
     ) {
+        self.stencil_rows(x, cell, rows);
+        for row in rows.iter_mut() {
+            self.visit_row_span(row.start, row.first, row.last, &mut row.shift, &mut visit);
+        }
+    }
+
+    /// The rows of the stencil of a particle at `x` in cell `cell` that
+    /// meet its support, each with its span of cells along axis 0 (those
+    /// that meet the chord), written to `rows`. All are found before any is
+    /// scanned, so that the square roots of their chords overlap instead of
+    /// each waiting for the scan of the row before (perf: the chord's square
+    /// root and division were the stencil's hottest instructions).
+    #[inline(always)]
+    fn stencil_rows(&self, x: &Vector<D>, cell: u32, rows: &mut Vec<StencilRow<D>>) {
+        rows.clear();
         let coord: [usize; D] = std::array::from_fn(|d| (cell as usize / self.strides[d]) % self.dims[d]);
         // Where x lies in its cell, in cell edges (clamped: a particle the
         // grid clamped into an end cell is searched from that cell).
@@ -407,9 +424,9 @@ impl<const D: usize> CellGrid<D> {
             if let Some(mut row) = self.row_within_support(&coord, &within, &offset, r2) {
                 let half_chord = (r2 - row.gap_squared).sqrt() / self.cell_size[0] + CELL_SLACK;
                 let centre = coord[0] as f64 + within[0];
-                let first = floor_to_isize(centre - half_chord);
-                let last = floor_to_isize(centre + half_chord);
-                self.visit_row_span(row.start, first, last, &mut row.shift, &mut visit);
+                row.first = floor_to_isize(centre - half_chord);
+                row.last = floor_to_isize(centre + half_chord);
+                rows.push(row);
             }
             let mut d = 1;
             loop {
@@ -439,6 +456,8 @@ impl<const D: usize> CellGrid<D> {
     ) -> Option<StencilRow<D>> {
         let mut row = StencilRow {
             start: 0,
+            first: 0,
+            last: 0,
             shift: Vector::zeros(),
             gap_squared: 0.0,
         };
@@ -516,9 +535,14 @@ fn floor_to_isize(v: f64) -> isize {
 }
 
 /// A row of cells along axis 0 in a particle's stencil.
+#[derive(Debug, Clone, Copy)]
 struct StencilRow<const D: usize> {
     /// Flat index of the row's cell at axis-0 coordinate 0.
     start: usize,
+    /// The row's first and last cells (axis-0 coordinates, unclipped) that
+    /// meet the support's chord.
+    first: isize,
+    last: isize,
     /// Periodic image offset of the row's cells (axis 0's set per run).
     shift: Vector<D>,
     /// Squared gap between the row's band and the particle.
@@ -618,6 +642,8 @@ struct PairFormer<const D: usize> {
     candidates: Vec<Candidate<D>>,
     /// W and (dW/dr)/r of the packed candidates, one array each.
     kernel_values: KernelValues,
+    /// The stencil's rows ([`CellGrid::for_each_stencil_run`]).
+    rows: Vec<StencilRow<D>>,
 }
 
 impl<const D: usize> PairFormer<D> {
@@ -635,10 +661,11 @@ impl<const D: usize> PairFormer<D> {
         let Self {
             candidates,
             kernel_values,
+            rows,
         } = self;
         let x_i = positions[i];
         let mut n = 0;
-        grid.for_each_stencil_run(&x_i, grid.cell_of[i], |range, shift| {
+        grid.for_each_stencil_run(&x_i, grid.cell_of[i], rows, |range, shift| {
             if candidates.len() < n + range.len() {
                 candidates.resize(n + range.len(), Candidate::default());
             }
@@ -1136,7 +1163,9 @@ mod tests {
         for (i, x_i) in x.iter().enumerate() {
             let interior = x_i.iter().all(|&c| (0.1..=0.49).contains(&c));
             if interior {
-                grid.for_each_stencil_run(x_i, grid.cell_of[i], |range, _| candidates += range.len());
+                grid.for_each_stencil_run(x_i, grid.cell_of[i], &mut Vec::new(), |range, _| {
+                    candidates += range.len()
+                });
                 neighbours += x.iter().filter(|x_j| (*x_j - x_i).norm() < radius).count();
             }
         }
