@@ -26,7 +26,9 @@
 //! particles others read ([`NeighbourList::build_where`]): at 64 pairs a
 //! particle, forming them in each of two passes costs less than writing 40
 //! bytes a pair to memory once and reading them back twice (the timings
-//! are in the README).
+//! are in the README). The second pass on the same positions may skip the
+//! cell scan and form its pairs from the 4-byte neighbour indices the first
+//! recorded ([`StreamMode`]).
 
 use crate::kernel::{Kernel, ScaledKernel};
 use crate::math::Vector;
@@ -658,11 +660,7 @@ impl<const D: usize> PairFormer<D> {
         out: &mut Vec<Pair<D>>,
     ) {
         let r2 = kernel.radius_squared();
-        let Self {
-            candidates,
-            kernel_values,
-            rows,
-        } = self;
+        let Self { candidates, rows, .. } = self;
         let x_i = positions[i];
         let mut n = 0;
         grid.for_each_stencil_run(&x_i, grid.cell_of[i], rows, |range, shift| {
@@ -684,6 +682,56 @@ impl<const D: usize> PairFormer<D> {
                 centre.pack(slots, candidates, n)
             };
         });
+        self.emit(n, kernel, out);
+    }
+
+    /// Appends to `out` the pairs of particle `i` recorded by an earlier
+    /// pass on the same positions: its neighbours `js` in their order, with
+    /// their image codes `images` (empty without a periodic axis,
+    /// [`PairRecord`]). r_ij is computed as the scan computes it, so the
+    /// pairs are those the scan would form, bit for bit.
+    #[inline(always)]
+    fn replay<K: Kernel>(
+        &mut self,
+        shifts: &ImageShifts<D>,
+        positions: &[Vector<D>],
+        kernel: &ScaledKernel<K, D>,
+        i: usize,
+        (js, images): (&[u32], &[u8]),
+        out: &mut Vec<Pair<D>>,
+    ) {
+        if self.candidates.len() < js.len() {
+            self.candidates.resize(js.len(), Candidate::default());
+        }
+        let x_i = positions[i];
+        let slots = self.candidates.iter_mut().zip(js);
+        if images.is_empty() {
+            let shift = Vector::<D>::zeros();
+            for (c, &j) in slots {
+                *c = Candidate {
+                    j,
+                    r_ij: x_i - (positions[j as usize] + shift),
+                };
+            }
+        } else {
+            for ((c, &j), &code) in slots.zip(images) {
+                *c = Candidate {
+                    j,
+                    r_ij: x_i - (positions[j as usize] + shifts.of(code)),
+                };
+            }
+        }
+        self.emit(js.len(), kernel, out);
+    }
+
+    /// Evaluates the kernel on the first `n` candidates and appends their pairs to `out`.
+    #[inline(always)]
+    fn emit<K: Kernel>(&mut self, n: usize, kernel: &ScaledKernel<K, D>, out: &mut Vec<Pair<D>>) {
+        let Self {
+            candidates,
+            kernel_values,
+            ..
+        } = self;
         kernel_values.evaluate(&candidates[..n], kernel);
         let values = kernel_values.value.iter().zip(&kernel_values.gradient_factor);
         out.extend(
@@ -697,6 +745,131 @@ impl<const D: usize> PairFormer<D> {
                     r_ij: c.r_ij,
                 }),
         );
+    }
+}
+
+/// The periodic image shifts a pair can carry, by code: each axis's shift
+/// is −P, 0 or +P (code digit 0, 1, 2 in base 3, axis 0 the lowest), 0 on
+/// an axis that is not periodic: exactly the values the scan adds
+/// ([`CellGrid::for_each_stencil_run`]).
+#[derive(Debug, Clone, Copy)]
+struct ImageShifts<const D: usize> {
+    period: Vector<D>,
+    periodic: [bool; D],
+}
+
+impl<const D: usize> ImageShifts<D> {
+    fn of_grid(grid: &CellGrid<D>) -> Self {
+        Self {
+            period: grid.period,
+            periodic: grid.periodic,
+        }
+    }
+
+    /// Whether any axis is periodic (otherwise every shift is zero and no code is kept).
+    fn any(&self) -> bool {
+        self.periodic.iter().any(|&p| p)
+    }
+
+    /// The code of the shift that the scan added to x_j for the pair r_ij.
+    #[inline(always)]
+    fn code(&self, x_i: &Vector<D>, x_j: &Vector<D>, r_ij: &Vector<D>) -> u8 {
+        let mut code = 0;
+        let mut place = 1;
+        for d in 0..D {
+            let digit = if !self.periodic[d] {
+                1
+            } else {
+                // x_i − x_j − r_ij is the shift, to round-off.
+                let shift = x_i[d] - x_j[d] - r_ij[d];
+                1 + (shift > 0.5 * self.period[d]) as u8 - (shift < -0.5 * self.period[d]) as u8
+            };
+            code += digit * place;
+            place *= 3;
+        }
+        code
+    }
+
+    /// The shift of `code`.
+    #[inline(always)]
+    fn of(&self, code: u8) -> Vector<D> {
+        let mut rest = code;
+        Vector::<D>::from_fn(|d, _| {
+            let digit = rest % 3;
+            rest /= 3;
+            match digit {
+                0 => -self.period[d],
+                2 => self.period[d],
+                _ => 0.0,
+            }
+        })
+    }
+}
+
+/// The neighbours of one task's particles as a pass formed them
+/// ([`StreamMode::ScanAndRecord`]), for the next pass on the same positions
+/// ([`StreamMode::Replay`]): 4 bytes a pair (5 with a periodic axis) instead of
+/// the pair's 40.
+#[derive(Debug, Clone, Default)]
+struct PairRecord {
+    /// `starts[k]..starts[k + 1]` indexes the neighbours of the task's k-th particle.
+    starts: Vec<u32>,
+    /// Whether the task's k-th particle was recorded.
+    held: Vec<bool>,
+    neighbours: Vec<u32>,
+    /// The image code of each neighbour ([`ImageShifts`]); empty without a periodic axis.
+    images: Vec<u8>,
+}
+
+impl PairRecord {
+    fn clear(&mut self) {
+        self.starts.clear();
+        self.starts.push(0);
+        self.held.clear();
+        self.neighbours.clear();
+        self.images.clear();
+    }
+
+    /// Records the `pairs` of particle `i`, or that it has none (`pairs` = none).
+    fn push<const D: usize>(
+        &mut self,
+        shifts: &ImageShifts<D>,
+        positions: &[Vector<D>],
+        i: usize,
+        pairs: Option<&[Pair<D>]>,
+    ) {
+        if let Some(pairs) = pairs {
+            self.neighbours.extend(pairs.iter().map(|p| p.j));
+            if shifts.any() {
+                let x_i = &positions[i];
+                self.images.extend(
+                    pairs
+                        .iter()
+                        .map(|p| shifts.code(x_i, &positions[p.j as usize], &p.r_ij)),
+                );
+            }
+        }
+        self.held.push(pairs.is_some());
+        self.starts.push(self.neighbours.len() as u32);
+    }
+
+    /// The neighbours and image codes of the task's k-th particle.
+    ///
+    /// # Panics
+    ///
+    /// If it was not recorded.
+    fn of(&self, k: usize) -> (&[u32], &[u8]) {
+        assert!(
+            self.held.get(k).copied().unwrap_or(false),
+            "particle {k} of its task was not recorded by the pass before (StreamMode::Replay)"
+        );
+        let range = self.starts[k] as usize..self.starts[k + 1] as usize;
+        let images = if self.images.is_empty() {
+            &self.images[..]
+        } else {
+            &self.images[range.clone()]
+        };
+        (&self.neighbours[range], images)
     }
 }
 
@@ -896,6 +1069,35 @@ pub struct FormedPairs<'a, K: Kernel, const D: usize> {
     pub kernel: &'a ScaledKernel<K, D>,
     /// The buffers the pairs are formed in.
     pub stream: &'a mut PairStream<D>,
+    /// How the pairs are found: by scanning the cells, or from the
+    /// neighbours the pass before recorded.
+    pub mode: StreamMode,
+}
+
+/// How a [`FormedPairs`] pass finds each particle's neighbours.
+///
+/// The second pass of an evaluation (the rates after the renormalization)
+/// runs on the positions of the first, so the first may record each
+/// particle's neighbours (4 bytes a pair, 5 with a periodic axis, against
+/// the pair's 40) and the second form the same pairs from them without the
+/// cell scan: the stencil and the distance test of about 1.4 candidates a
+/// pair, about a third of a step by perf before this existed. r_ij is
+/// computed as the scan computes it, so the pairs are the same bit for bit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StreamMode {
+    /// Scans the cells.
+    Scan,
+    /// Scans the cells and records each particle's neighbours for the next pass.
+    ScanAndRecord,
+    /// Forms the pairs from the neighbours the pass before recorded, on the
+    /// same positions.
+    ///
+    /// # Panics
+    ///
+    /// If the stream's last pass did not record, or was over another number
+    /// of particles, or a particle it did not record is wanted. A record
+    /// serves the one pass after it.
+    Replay,
 }
 
 /// Where a pass gets each particle's pairs: a stored [`NeighbourList`] or
@@ -964,8 +1166,69 @@ impl<K: Kernel, const D: usize> PairSource<D> for FormedPairs<'_, K, D> {
         wanted: impl Fn(usize) -> bool + Sync,
         visit: impl Fn(usize, &[Pair<D>], &mut A, &mut B) + Sync,
     ) {
+        let pass = StreamPass {
+            grid: self.grid,
+            kernel: self.kernel,
+            mode: self.mode,
+        };
         self.stream
-            .for_each_into_two(self.grid, positions, self.kernel, first, second, wanted, visit);
+            .for_each_into_two(pass, positions, first, second, wanted, visit);
+    }
+}
+
+/// What one pass of a [`PairStream`] forms its pairs with.
+struct StreamPass<'a, K: Kernel, const D: usize> {
+    grid: &'a CellGrid<D>,
+    kernel: &'a ScaledKernel<K, D>,
+    mode: StreamMode,
+}
+
+/// One task's buffers in a [`PairStream`].
+#[derive(Debug, Clone, Default)]
+struct StreamTask<const D: usize> {
+    former: PairFormer<D>,
+    pairs: Vec<Pair<D>>,
+    record: PairRecord,
+}
+
+impl<const D: usize> StreamTask<D> {
+    /// Visits the wanted particles `first..first + outputs' length` with their pairs.
+    fn visit<K: Kernel, A, B>(
+        &mut self,
+        pass: &StreamPass<'_, K, D>,
+        positions: &[Vector<D>],
+        (first, outputs): (usize, (&mut [A], &mut [B])),
+        wanted: &impl Fn(usize) -> bool,
+        visit: &impl Fn(usize, &[Pair<D>], &mut A, &mut B),
+    ) {
+        let Self {
+            former,
+            pairs,
+            record,
+        } = self;
+        let shifts = ImageShifts::of_grid(pass.grid);
+        if pass.mode == StreamMode::ScanAndRecord {
+            record.clear();
+        }
+        for (k, (a, b)) in outputs.0.iter_mut().zip(outputs.1.iter_mut()).enumerate() {
+            let i = first + k;
+            if !wanted(i) {
+                if pass.mode == StreamMode::ScanAndRecord {
+                    record.push(&shifts, positions, i, None);
+                }
+                continue;
+            }
+            pairs.clear();
+            match pass.mode {
+                StreamMode::Scan => former.append(pass.grid, positions, pass.kernel, i, pairs),
+                StreamMode::ScanAndRecord => {
+                    former.append(pass.grid, positions, pass.kernel, i, pairs);
+                    record.push(&shifts, positions, i, Some(pairs));
+                }
+                StreamMode::Replay => former.replay(&shifts, positions, pass.kernel, i, record.of(k), pairs),
+            }
+            visit(i, pairs, a, b);
+        }
     }
 }
 
@@ -978,22 +1241,22 @@ impl<K: Kernel, const D: usize> PairSource<D> for FormedPairs<'_, K, D> {
 /// is bit for bit that over the stored list, on any number of threads.
 #[derive(Debug, Clone, Default)]
 pub struct PairStream<const D: usize> {
-    /// One former and pair buffer per task of [`BLOCK`] particles, kept
-    /// between passes so that no pass allocates once they have grown.
-    tasks: Vec<(PairFormer<D>, Vec<Pair<D>>)>,
+    /// One former, pair buffer and record per task of [`BLOCK`] particles,
+    /// kept between passes so that no pass allocates once they have grown.
+    tasks: Vec<StreamTask<D>>,
+    /// The particle count of the last pass if it recorded, for the one replay it serves.
+    recorded: Option<usize>,
 }
 
 impl<const D: usize> PairStream<D> {
     /// Calls `visit(i, pairs of i, &mut first[i], &mut second[i])` for every
-    /// particle `i` where `wanted(i)`, with a grid built on the same
-    /// `positions` ([`CellGrid::build`]); both outputs
-    /// have one entry per particle (through [`FormedPairs`], a [`PairSource`]).
-    #[allow(clippy::too_many_arguments)]
-    pub fn for_each_into_two<K: Kernel, A: Send, B: Send>(
+    /// particle `i` where `wanted(i)`, with the pass's grid built on the same
+    /// `positions` ([`CellGrid::build`]); both outputs have one entry per
+    /// particle (through [`FormedPairs`], a [`PairSource`]).
+    fn for_each_into_two<K: Kernel, A: Send, B: Send>(
         &mut self,
-        grid: &CellGrid<D>,
+        pass: StreamPass<'_, K, D>,
         positions: &[Vector<D>],
-        kernel: &ScaledKernel<K, D>,
         first: &mut [A],
         second: &mut [B],
         wanted: impl Fn(usize) -> bool + Sync,
@@ -1001,6 +1264,14 @@ impl<const D: usize> PairStream<D> {
     ) {
         assert_eq!(first.len(), positions.len(), "one output per particle");
         assert_eq!(second.len(), positions.len(), "one output per particle");
+        let recorded = self.recorded.take();
+        if pass.mode == StreamMode::Replay {
+            assert_eq!(
+                recorded,
+                Some(positions.len()),
+                "StreamMode::Replay needs the pass before, over the same particles, to have recorded"
+            );
+        }
         self.tasks
             .resize_with(positions.len().div_ceil(BLOCK), Default::default);
         first
@@ -1008,16 +1279,12 @@ impl<const D: usize> PairStream<D> {
             .zip(second.par_chunks_mut(BLOCK))
             .zip(self.tasks.par_iter_mut())
             .enumerate()
-            .for_each(|(b, ((a_chunk, b_chunk), (former, pairs)))| {
-                for (k, (a, s)) in a_chunk.iter_mut().zip(b_chunk.iter_mut()).enumerate() {
-                    let i = b * BLOCK + k;
-                    if wanted(i) {
-                        pairs.clear();
-                        former.append(grid, positions, kernel, i, pairs);
-                        visit(i, pairs, a, s);
-                    }
-                }
+            .for_each(|(b, (outputs, task))| {
+                task.visit(&pass, positions, (b * BLOCK, outputs), &wanted, &visit);
             });
+        if pass.mode == StreamMode::ScanAndRecord {
+            self.recorded = Some(positions.len());
+        }
     }
 }
 
@@ -1182,26 +1449,39 @@ mod tests {
         grid.build(&x, kernel.radius(), &all).unwrap();
         let mut list = NeighbourList::default();
         list.build(&grid, &x, &kernel);
-        let mut formed = vec![Vec::new(); x.len()];
         let mut stream = PairStream::default();
-        let mut pairs = FormedPairs {
-            grid: &grid,
-            kernel: &kernel,
-            stream: &mut stream,
-        };
-        pairs.for_each(
-            &x,
-            &mut formed,
-            |i| i % 7 != 3,
-            |_, pairs, out| *out = pairs.to_vec(),
-        );
-        for (i, pairs) in formed.iter().enumerate() {
-            if i % 7 == 3 {
-                assert!(pairs.is_empty(), "particle {i} was not wanted");
-            } else {
-                assert_eq!(pairs.as_slice(), list.of(i), "particle {i}");
+        // Scanned, scanned and recorded, then replayed (periodic: the
+        // replay restores each pair's image shift).
+        for mode in [StreamMode::Scan, StreamMode::ScanAndRecord, StreamMode::Replay] {
+            let mut formed = vec![Vec::new(); x.len()];
+            let mut pairs = FormedPairs {
+                grid: &grid,
+                kernel: &kernel,
+                stream: &mut stream,
+                mode,
+            };
+            pairs.for_each(
+                &x,
+                &mut formed,
+                |i| i % 7 != 3,
+                |_, pairs, out| *out = pairs.to_vec(),
+            );
+            for (i, pairs) in formed.iter().enumerate() {
+                if i % 7 == 3 {
+                    assert!(pairs.is_empty(), "{mode:?}: particle {i} was not wanted");
+                } else {
+                    assert_eq!(pairs.as_slice(), list.of(i), "{mode:?}: particle {i}");
+                }
             }
         }
+        let across_the_period = (0..x.len())
+            .flat_map(|i| list.of(i).iter().map(move |p| (i, p)))
+            .filter(|(i, p)| (x[*i] - x[p.j as usize] - p.r_ij).norm() > 0.5)
+            .count();
+        assert!(
+            across_the_period > 100,
+            "{across_the_period} pairs across the period"
+        );
         assert!(list.pair_count() > 10 * x.len());
     }
 

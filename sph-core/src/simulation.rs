@@ -9,7 +9,10 @@
 //! read in `before_rates`), and each pass forms the others' pairs on the
 //! fly ([`PairStream`]): the same sums bit for bit, without writing and
 //! reading back a list of every pair (measured: forming the pairs twice
-//! costs less than storing them once and reading them twice). A step adds the integrator's kicks and drifts,
+//! costs less than storing them once and reading them twice). The
+//! renormalization's pass records each particle's neighbours (4 bytes a
+//! pair), and the rates' pass forms its pairs from them without scanning the
+//! cells again ([`StreamMode::Replay`]). A step adds the integrator's kicks and drifts,
 //! then `after_drift` hooks → shifting with its Taylor correction →
 //! `after_shifting` hooks.
 
@@ -18,7 +21,9 @@ use crate::free_surface::{classify_free_surface, SurfaceClass};
 use crate::hooks::{Boundary, BoundaryError, HookContext, HookResult};
 use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
 use crate::math::Vector;
-use crate::neighbours::{CellGrid, FormedPairs, GridError, NeighbourList, PairStream, Periodicity};
+use crate::neighbours::{
+    CellGrid, FormedPairs, GridError, NeighbourList, PairStream, Periodicity, StreamMode,
+};
 use crate::params::{IntegratorChoice, ParameterError, Parameters};
 use crate::particles::{Particles, PermutationScratch, ShiftConstraint};
 use crate::rates::{evaluate_rates, RateConstants, Rates, Terms};
@@ -602,6 +607,7 @@ impl<const D: usize> Simulation<D> {
                     grid,
                     kernel: &kernel,
                     stream: &mut self.stream,
+                    mode: StreamMode::ScanAndRecord,
                 };
                 renormalise(particles, volume, pairs, min_determinant, &mut self.renormalised)
             } else {
@@ -629,10 +635,18 @@ impl<const D: usize> Simulation<D> {
         self.timers.time(Phase::Rates, || {
             let (renormalised, rates, shift) = (&self.renormalised, &mut self.rates, &mut self.shift_sums);
             if streamed {
+                // The renormalization's pass, on these positions, recorded
+                // its neighbours.
+                let mode = if terms.need_renormalisation() {
+                    StreamMode::Replay
+                } else {
+                    StreamMode::Scan
+                };
                 let pairs = FormedPairs {
                     grid,
                     kernel: &kernel,
                     stream: &mut self.stream,
+                    mode,
                 };
                 evaluate_rates(
                     particles,
