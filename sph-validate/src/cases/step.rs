@@ -370,6 +370,18 @@ const RE100_QUICK: Settings = Settings {
 /// profiles stay the end's, and the scene keeps its start; its density
 /// also leaves 1 % during the run (1.67 % at step 8041 with the
 /// transition).
+///
+/// Nor is the shortfall the evolved inflow's. With the inlet parabola
+/// prescribed for the whole run instead (as the Re = 600 hard case has it,
+/// `scenes/backward_facing_step_re600.json`; a scratch build of the scene,
+/// the gate's run, 2026-12-22) x_r/S reads −20.1 % (instants 5.57–7.05),
+/// the profiles 6.8, 9.0, 11.8 and 14.8 %, the mass error 1.46 % and the
+/// Re of the flux 384.2, against −23.3 %, 7.5–11.4 %, 0.45 % and 391.5
+/// with the paper's inflow, evolved from its start: within the spread of
+/// the unsteady S/10 flow. The evolved inflow's buffer does delete 582
+/// particles over the run (the prescribed one none), as the Re = 600
+/// scene's evolved inflow deleted 902 in the run whose reversal through
+/// the inflow its description records.
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.28,
