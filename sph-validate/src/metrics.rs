@@ -12,7 +12,7 @@ pub fn fluid_mass(particles: &Particles<2>) -> f64 {
         .sum()
 }
 
-/// u along x interpolated at `points` (Shepard; NaN outside the fluid).
+/// u along x interpolated at `points` (the linear fit of `sph_core::interpolation`; NaN outside the fluid).
 pub fn streamwise_velocity(sim: &Simulation<2>, points: &[Vector<2>]) -> Result<Vec<f64>, String> {
     Ok(samples(sim, points)?.iter().map(|s| s.velocity.x).collect())
 }

@@ -160,9 +160,9 @@ fn header(names: &[&str]) -> Vec<String> {
     names.iter().map(|s| s.to_string()).collect()
 }
 
-/// Samples of the flow at `points`, NaN where no particle is near.
-/// The velocity and pressure of `sim`'s flow at `points`, by the Shepard
-/// interpolation of `sph_core::interpolation` with the run's own kernel.
+/// The velocity and pressure of `sim`'s flow at `points`, by the
+/// kernel-weighted linear fit of `sph_core::interpolation` with the run's
+/// own kernel; NaN where no particle is near.
 pub fn samples(sim: &Simulation<2>, points: &[Vector<2>]) -> Result<Vec<Sample<2>>, String> {
     let prm = sim.parameters();
     interpolate(

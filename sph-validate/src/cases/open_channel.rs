@@ -11,7 +11,8 @@
 //!
 //! Decision (the sampling of Eq. 13): the paper evaluates the MSEP "at
 //! x = H with a resolution of 4Δx" at Δx = H/31.25. Here u is interpolated
-//! (Shepard, the run's kernel) at the centres of 8 equal bins of the depth,
+//! (the kernel-weighted linear fit of `sph_core::interpolation`, the run's
+//! kernel) at the centres of 8 equal bins of the depth,
 //! 4Δx apart at the paper's resolution, and the same 8 points at every
 //! resolution, so that the levels measure the same quantity. The profiles
 //! are sampled at 16 bin centres.
@@ -107,7 +108,10 @@ const COUNT_TOLERANCE: f64 = 0.01;
 /// holding the non-reflecting level of Re = 100, max MSEP 0.09 %, profiles
 /// 0.49 / 0.70 / 0.64 %, count within 0.39 %: no better, so the outflow here
 /// stays evolved. Both levels keep the 0.15 % tolerance (the paper reports
-/// about 0.1 %).
+/// about 0.1 %). Those numbers were read with the Shepard average; with the
+/// linear fit of `sph_core::interpolation` that replaced it (2026-12-22)
+/// the gate's runs read max MSEP 0.068 % (Re = 100: 0.012 %), profiles
+/// 0.19 / 0.30 / 0.26 % (0.10 / 0.23 / 0.22 %).
 pub static RE10: OpenChannel = OpenChannel {
     name: "open-channel-re10",
     description: "Open-channel flow, Re = 10 (§4.1): MSEP at x = H over time, profiles at x = 0, H, 2H \
@@ -173,15 +177,19 @@ impl Flow {
         self.drive * (2.0 * DEPTH * y - y * y) / (2.0 * self.nu)
     }
 
-    /// Eq. 13 at the points `ys` with the measured `u` (a fraction).
-    fn msep(&self, ys: &[f64], u: &[f64]) -> f64 {
-        let sum: f64 = ys
-            .iter()
+    /// The relative errors (u_SPH − u)/u of Eq. 13's terms at the points
+    /// `ys` with the measured `u`.
+    fn relative_errors(&self, ys: &[f64], u: &[f64]) -> Vec<f64> {
+        ys.iter()
             .zip(u)
-            .map(|(&y, &u)| ((self.velocity(y) - u) / self.velocity(y)).powi(2))
-            .sum();
-        sum / ys.len() as f64
+            .map(|(&y, &u)| (u - self.velocity(y)) / self.velocity(y))
+            .collect()
     }
+}
+
+/// Eq. 13: the mean of the squared relative `errors` (a fraction).
+fn msep(errors: &[f64]) -> f64 {
+    errors.iter().map(|e| e * e).sum::<f64>() / errors.len() as f64
 }
 
 /// One sample of the run's history.
@@ -191,6 +199,11 @@ pub(crate) struct HistoryRow {
     pub(crate) t: f64,
     /// MSEP at x = H (fraction).
     pub(crate) msep: f64,
+    /// y/H of the point with the largest term of the MSEP: where a spike
+    /// comes from.
+    pub(crate) worst_y: f64,
+    /// That point's relative error (u_SPH − u)/u, signed.
+    pub(crate) worst_error: f64,
     /// Fluid particles.
     pub(crate) fluid: usize,
     /// Fluid mass (kg/m).
@@ -265,9 +278,15 @@ impl OpenChannel {
     ) -> Result<HistoryRow, String> {
         let ys: Vec<f64> = points.iter().map(|p| p.y).collect();
         let u = streamwise_velocity(sim, points)?;
+        let errors = flow.relative_errors(&ys, &u);
+        let worst = (0..errors.len())
+            .max_by(|&a, &b| errors[a].abs().total_cmp(&errors[b].abs()))
+            .expect("the MSEP has points");
         Ok(HistoryRow {
             t: sim.time() / flow.time_unit,
-            msep: flow.msep(&ys, &u),
+            msep: msep(&errors),
+            worst_y: ys[worst] / DEPTH,
+            worst_error: errors[worst],
             fluid: sim.particles().count(ParticleKind::Fluid),
             fluid_mass: fluid_mass(sim.particles()),
         })

@@ -314,8 +314,10 @@ pub(crate) const QUICK_SPACING: f64 = STEP / 10.0;
 /// 4.9/10 = 0.49000000000000005, one ulp away, and the two flows part at
 /// round-off) 2.783 (−2.5 %; instants 2.72–2.84): the tolerance is the
 /// larger of those two errors with a margin for a third trajectory, since
-/// round-off alone moves the mean by 3.5 points. The profiles read 5.8–7.1 %
-/// off (6.3–8.2 % before the trimmed stencil of `sph_core::neighbours`
+/// round-off alone moves the mean by 3.5 points. The profiles read 5.0,
+/// 5.7, 5.5 and 5.3 % off with the linear-fit probe of
+/// `sph_core::interpolation` (5.8–7.1 % with the Shepard average it
+/// replaced, 6.3–8.2 % before the trimmed stencil of `sph_core::neighbours`
 /// reordered the sums at round-off), within 10 %: their S/10 errors with a
 /// margin of about a fifth. By the case's first measure, u one Δx above
 /// the wall at the end, x_r/S read 13.4 % short, 13.2 % after the
@@ -338,7 +340,9 @@ const RE100_QUICK: Settings = Settings {
 /// (−23.3 %; its instants 5.95, 5.98, 6.76, 5.14, 6.58, 6.31 and 6.26 every
 /// 50 from t = 300 to its end at 600), and a run of the scene at Δx = 0.49,
 /// one ulp from the case's (as for Re = 100), 6.34 (−20.7 %; instants
-/// 5.43–6.92). The profiles read 7.5, 9.6, 10.1 and 11.4 % off, the mass
+/// 5.43–6.92). The profiles read 6.5, 9.5, 10.0 and 11.1 % off with the
+/// linear-fit probe of `sph_core::interpolation` (7.5, 9.6, 10.1 and
+/// 11.4 % with the Shepard average it replaced), the mass
 /// error 0.45 %, the Re of the flux 391.5. By the case's first measure, u
 /// one Δx above the wall at the end, x_r/S read 5.81 (−27.4 %), 5.83
 /// (−27.2 %) after the trimmed stencil of `sph_core::neighbours` reordered

@@ -64,7 +64,10 @@ impl Case for LongOpenChannel {
         write_csv(&out.join("history.csv"), &[], &history)?;
         let n0 = history[0].fluid as f64;
         let sampled = &history[1..];
-        let worst_msep = sampled.iter().map(|r| r.msep).fold(0.0, f64::max);
+        let worst = sampled
+            .iter()
+            .max_by(|a, b| a.msep.total_cmp(&b.msep))
+            .ok_or("the run took no sample")?;
         let worst_count = sampled
             .iter()
             .map(|r| (r.fluid as f64 / n0 - 1.0).abs())
@@ -73,8 +76,14 @@ impl Case for LongOpenChannel {
         let mut checks = vec![
             run.reached(),
             Check::new(
-                &format!("max MSEP at x = H, t√(g/H) ∈ [1, {end:.0}]"),
-                worst_msep,
+                &format!(
+                    "max MSEP at x = H, t√(g/H) ∈ [1, {end:.0}] (at t√(g/H) = {:.0}, its largest term \
+                     at y/H = {:.4}: u off by {:+.1} %)",
+                    worst.t,
+                    worst.worst_y,
+                    100.0 * worst.worst_error
+                ),
+                worst.msep,
                 0.0,
                 MSEP_LIMIT,
                 "Eq. 9",
