@@ -18,11 +18,12 @@
 //! on a lattice and up to 5.9 % off with the particles displaced by up to
 //! 0.2Δx (200 random sets); the fit reads it 0.78 % low on the lattice (the
 //! profile's curvature, which a linear fit does not see) and within 0.13 %
-//! of that among the displaced particles (the tests below). The fit is exact for linear fields wherever the
-//! neighbours span every direction; where they do not (fewer than D + 1, or
-//! in a line: det(C/h²) ≤ [`MIN_SPREAD`]), the point gets φ̄. A point with no
-//! such neighbour gets NaN, so that a probe outside the fluid is visible as
-//! such.
+//! of that among the displaced particles (the tests below).
+//!
+//! The fit is exact for linear fields wherever the neighbours span every
+//! direction; where they do not (fewer than D + 1, or in a line:
+//! det(C/h²) ≤ [`MIN_SPREAD`]), the point gets φ̄. A point with no such
+//! neighbour gets NaN, so that a probe outside the fluid is visible as such.
 
 use crate::kernel::{CubicSpline, Kernel, KernelChoice, QuinticSpline, ScaledKernel, WendlandC2};
 use crate::math::{inverse, Matrix, Vector};
@@ -70,8 +71,9 @@ pub fn interpolate<const D: usize>(
 }
 
 /// The smallest det(C/h²) of a point's neighbours for which the linear fit
-/// is used (module doc): on a full support C/h² is about 0.2 I (Wendland C2),
-/// so 10⁻⁶ only turns away neighbours that all but lie on a line.
+/// is used (module doc): on a full support C/h² → (5/18) I in 2D for Wendland
+/// C2 (its second moment ∫ x² W dA = 5h²/18), det 0.077, so 10⁻⁶ only turns
+/// away neighbours that all but lie on a line.
 pub const MIN_SPREAD: f64 = 1e-6;
 
 fn interpolate_with<K: Kernel, const D: usize>(
