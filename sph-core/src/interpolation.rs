@@ -112,23 +112,21 @@ fn linear_fit<const D: usize>(
     carriers: &[(f64, Vector<D>, usize)],
     h: f64,
 ) -> Sample<D> {
-    let weight: f64 = carriers.iter().map(|c| c.0).sum();
+    let (mut weight, mut centroid, mut velocity, mut pressure) =
+        (0.0, Vector::<D>::zeros(), Vector::<D>::zeros(), 0.0);
+    for (w, d, j) in carriers {
+        weight += w;
+        centroid += d * *w;
+        velocity += particles.velocity[*j] * *w;
+        pressure += w * particles.pressure[*j];
+    }
     if weight <= 0.0 {
         return Sample {
             velocity: Vector::repeat(f64::NAN),
             pressure: f64::NAN,
         };
     }
-    let mean = |f: &dyn Fn(usize, &Vector<D>) -> Vector<D>| {
-        carriers.iter().map(|(w, d, j)| f(*j, d) * *w).sum::<Vector<D>>() / weight
-    };
-    let centroid = mean(&|_, d| *d);
-    let velocity = mean(&|j, _| particles.velocity[j]);
-    let pressure = carriers
-        .iter()
-        .map(|(w, _, j)| w * particles.pressure[*j])
-        .sum::<f64>()
-        / weight;
+    let (centroid, velocity, pressure) = (centroid / weight, velocity / weight, pressure / weight);
     // Second moments about the centroid, in units of h.
     let (mut spread, mut u_moment, mut p_moment) =
         (Matrix::<D>::zeros(), Matrix::<D>::zeros(), Vector::<D>::zeros());
