@@ -60,7 +60,7 @@ use serde::{Deserialize, Serialize};
 use sph_core::prelude::*;
 use sph_core::rates::Rates;
 use sph_geometry::Point;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, HashMap};
 use std::sync::{Arc, Mutex};
 
 /// A function of position and time.
@@ -1055,23 +1055,33 @@ impl<const D: usize> OpenBoundary<D> {
     /// rule the same run reaches its end, t = 2000 (5715 steps, 89 particles
     /// removed at the outflow, 14 at the inflow). The removed particle's mass
     /// is counted as deleted, so the balance closes.
+    ///
+    /// The kept particles are binned in cells of side `clearance`, so each
+    /// particle is compared with those of its own and the adjacent cells
+    /// only (any closer than `clearance` stands there): linear in the
+    /// buffer's size, where comparing each with every kept particle took
+    /// 1.2 % of a step of the cylinder at D/Δx = 17 (600 particles a buffer).
     fn crowded(&self, particles: &Particles<D>, clearance: f64) -> Vec<usize> {
         let mut members: Vec<(f64, usize)> = (0..particles.len())
             .filter(|&i| self.owns(particles, i))
             .map(|i| (self.threshold.signed_distance(&particles.position[i]), i))
             .collect();
         members.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let mut kept: Vec<usize> = Vec::with_capacity(members.len());
+        let cell_of =
+            |x: &Point<D>| -> [i64; D] { std::array::from_fn(|d| (x[d] / clearance).floor() as i64) };
+        let mut kept: HashMap<[i64; D], Vec<Point<D>>> = HashMap::new();
         let mut doomed = Vec::new();
         for (_, i) in members {
             let x = particles.position[i];
-            if kept
-                .iter()
-                .any(|&k| (particles.position[k] - x).norm() < clearance)
-            {
+            let cell = cell_of(&x);
+            let close = adjacent_cells(cell)
+                .filter_map(|c| kept.get(&c))
+                .flatten()
+                .any(|k| (k - x).norm() < clearance);
+            if close {
                 doomed.push(i);
             } else {
-                kept.push(i);
+                kept.entry(cell).or_default().push(x);
             }
         }
         doomed
@@ -1409,5 +1419,100 @@ impl<const D: usize> Boundary<D> for OpenBoundary<D> {
             log.lock().expect("buffer log lock").push(sample);
         }
         Ok(())
+    }
+}
+
+/// The 3^D cells around `cell`, itself included.
+fn adjacent_cells<const D: usize>(cell: [i64; D]) -> impl Iterator<Item = [i64; D]> {
+    (0..3_usize.pow(D as u32)).map(move |code| {
+        let mut rest = code;
+        std::array::from_fn(|d| {
+            let offset = (rest % 3) as i64 - 1;
+            rest /= 3;
+            cell[d] + offset
+        })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sph_core::random::SplitMix64;
+
+    /// The crowding rule as first written: each member, in order of s,
+    /// against every member kept before it.
+    fn crowded_by_all_pairs(
+        buffer: &OpenBoundary<2>,
+        particles: &Particles<2>,
+        clearance: f64,
+    ) -> Vec<usize> {
+        let mut members: Vec<(f64, usize)> = (0..particles.len())
+            .filter(|&i| buffer.owns(particles, i))
+            .map(|i| (buffer.threshold.signed_distance(&particles.position[i]), i))
+            .collect();
+        members.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let (mut kept, mut doomed) = (Vec::<usize>::new(), Vec::new());
+        for (_, i) in members {
+            let x = particles.position[i];
+            if kept
+                .iter()
+                .any(|&k| (particles.position[k] - x).norm() < clearance)
+            {
+                doomed.push(i);
+            } else {
+                kept.push(i);
+            }
+        }
+        doomed
+    }
+
+    #[test]
+    fn crowded_particles_are_those_of_the_all_pairs_rule() {
+        let threshold = Threshold::new(Point::<2>::new(1.0, 0.0), Vector::<2>::new(1.0, 0.0));
+        let buffer = OpenBoundary::new("outflow", BufferRole::Outflow, 3, threshold, 0.3);
+        let mut rng = SplitMix64::new(7);
+        let mut particles = Particles::<2>::new();
+        for k in 0..2000 {
+            // Buffer particles (and fluid and other buffers' ones, which
+            // do not count) scattered over the buffer and either side of it,
+            // at negative coordinates too, so that cells of every sign occur.
+            let (kind, group) = match k % 4 {
+                0 => (ParticleKind::Fluid, 0),
+                1 => (ParticleKind::Outflow, 4),
+                _ => (ParticleKind::Outflow, 3),
+            };
+            particles.push(Particle {
+                position: Point::<2>::new(0.9 + 0.5 * rng.uniform(), -0.5 + rng.uniform()),
+                velocity: Vector::<2>::zeros(),
+                density: 1.0,
+                pressure: 0.0,
+                mass: 1.0,
+                kind,
+                group,
+            });
+        }
+        for clearance in [0.004, 0.01, 0.03] {
+            let expected = crowded_by_all_pairs(&buffer, &particles, clearance);
+            assert!(
+                !expected.is_empty(),
+                "the set has crowded particles at {clearance}"
+            );
+            assert_eq!(
+                buffer.crowded(&particles, clearance),
+                expected,
+                "clearance {clearance}"
+            );
+        }
+    }
+
+    #[test]
+    fn adjacent_cells_are_the_three_by_three_block() {
+        let cells: Vec<[i64; 2]> = adjacent_cells([5, -2]).collect();
+        assert_eq!(cells.len(), 9);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                assert!(cells.contains(&[5 + dx, -2 + dy]));
+            }
+        }
     }
 }
