@@ -1060,7 +1060,8 @@ impl<const D: usize> OpenBoundary<D> {
     /// particle is compared with those of its own and the adjacent cells
     /// only (any closer than `clearance` stands there): linear in the
     /// buffer's size, where comparing each with every kept particle took
-    /// 1.2 % of a step of the cylinder at D/Δx = 17 (600 particles a buffer).
+    /// 1.2 % of a step of the cylinder at D/Δx = 17 (about 600 particles a
+    /// buffer).
     fn crowded(&self, particles: &Particles<D>, clearance: f64) -> Vec<usize> {
         let mut members: Vec<(f64, usize)> = (0..particles.len())
             .filter(|&i| self.owns(particles, i))
