@@ -87,18 +87,17 @@ fn interpolate_with<K: Kernel, const D: usize>(
     positions.extend_from_slice(points);
     let neighbours = NeighbourList::for_positions(&positions, kernel, periodicity)?;
     let h = kernel.smoothing_length();
+    // One buffer of carriers for every point.
+    let mut carriers: Vec<(f64, Vector<D>, usize)> = Vec::new();
     let samples = (0..points.len())
         .map(|k| {
             // x_j − x = −r_ij of the pair seen from the point.
-            let carriers: Vec<(f64, Vector<D>, usize)> = neighbours
-                .of(n + k)
-                .iter()
-                .filter_map(|pair| {
-                    let j = pair.j as usize;
-                    let carries = j < n && particles.kind[j].carries_flow() && particles.mass[j] > 0.0;
-                    carries.then(|| (pair.w * particles.mass[j] / particles.density[j], -pair.r_ij, j))
-                })
-                .collect();
+            carriers.clear();
+            carriers.extend(neighbours.of(n + k).iter().filter_map(|pair| {
+                let j = pair.j as usize;
+                let carries = j < n && particles.kind[j].carries_flow() && particles.mass[j] > 0.0;
+                carries.then(|| (pair.w * particles.mass[j] / particles.density[j], -pair.r_ij, j))
+            }));
             linear_fit(particles, &carriers, h)
         })
         .collect();
