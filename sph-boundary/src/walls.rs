@@ -62,7 +62,7 @@ pub enum WallCondition {
 }
 
 /// The pressure and viscous forces on a body at one momentum evaluation.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ForceSample<const D: usize> {
     /// Simulated time of the evaluation (s).
     pub time: f64,

@@ -22,6 +22,7 @@ use crate::figures::{line_chart, Axes, Series};
 use crate::metrics::fluid_mass;
 use crate::registry::Check;
 use plotters::prelude::SeriesLabelPosition;
+use serde::{Deserialize, Serialize};
 use sph_boundary::{BufferLog, BufferTotals, PENETRATION_DEPTH};
 use sph_core::prelude::*;
 use sph_geometry::{Implicit, Union};
@@ -42,7 +43,7 @@ pub const MASS_BALANCE_LIMIT: f64 = 1e-9;
 const SAMPLES: usize = 400;
 
 /// One stored instant.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HealthSample {
     /// Simulated time (s).
     pub time: f64,
@@ -66,12 +67,22 @@ pub struct HealthSample {
 }
 
 /// Where the density went furthest from ρ0.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 struct WorstDensity {
     variation: f64,
     step: u64,
     id: u64,
     position: [f64; 2],
+}
+
+/// What a [`Health`] monitor has seen, as a run's checkpoint keeps it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct HealthState {
+    start_mass: f64,
+    next: f64,
+    samples: Vec<HealthSample>,
+    worst_density: WorstDensity,
+    worst_in_solids: usize,
 }
 
 /// The monitor of one run.
@@ -131,6 +142,27 @@ impl Health {
             self.worst_in_solids = self.worst_in_solids.max(sample.in_solids);
             self.samples.push(sample);
         }
+    }
+
+    /// What the monitor has seen so far, for a checkpoint of its run.
+    pub fn state(&self) -> HealthState {
+        HealthState {
+            start_mass: self.start_mass,
+            next: self.next,
+            samples: self.samples.clone(),
+            worst_density: self.worst_density,
+            worst_in_solids: self.worst_in_solids,
+        }
+    }
+
+    /// The monitor as it was when `state` was taken, for a run resumed
+    /// from its checkpoint (the scene's solids and boundaries are its own).
+    pub fn restore(&mut self, state: HealthState) {
+        self.start_mass = state.start_mass;
+        self.next = state.next;
+        self.samples = state.samples;
+        self.worst_density = state.worst_density;
+        self.worst_in_solids = state.worst_in_solids;
     }
 
     /// max |ρ − ρ0|/ρ0 over the fluid at any step so far.

@@ -69,6 +69,10 @@ enum Command {
         /// snapshot comparison).
         #[arg(long)]
         candidates: bool,
+        /// Continue each case from the checkpoint its last run left in
+        /// OUT/CASE/ (without: every case starts afresh).
+        #[arg(long)]
+        resume: bool,
         /// Output folder.
         #[arg(long, default_value = "output")]
         out: PathBuf,
@@ -123,6 +127,9 @@ enum Command {
         /// Integrators, each at its default Courant number.
         #[arg(long, value_enum, value_delimiter = ',', default_values_t = [Integrator::Leapfrog, Integrator::Rk4])]
         integrators: Vec<Integrator>,
+        /// Take the runs already in OUT/sweep-CASE/sweep.csv from it.
+        #[arg(long)]
+        resume: bool,
         /// Output folder.
         #[arg(long, default_value = "output")]
         out: PathBuf,
@@ -137,6 +144,10 @@ enum Command {
         /// List the cases and exit.
         #[arg(long)]
         list: bool,
+        /// Continue each case from the checkpoint its last run left in
+        /// OUT/CASE/ (without: every case starts afresh).
+        #[arg(long)]
+        resume: bool,
         /// Output folder.
         #[arg(long, default_value = "output/stability")]
         out: PathBuf,
@@ -160,8 +171,18 @@ fn main() -> ExitCode {
             level,
             list,
             candidates,
+            resume,
             out,
-        } => run_all(filter.as_deref(), level, (list, candidates), &out),
+        } => run_all(
+            filter.as_deref(),
+            level,
+            Selection {
+                list,
+                candidates,
+                resume,
+            },
+            &out,
+        ),
         Command::Bench {
             scenes,
             threads,
@@ -190,24 +211,35 @@ fn main() -> ExitCode {
             ExitCode::SUCCESS
         }
         Command::Run { scene, out, resume } => run_one(&scene, &out, resume),
-        Command::Stability { filter, list, out } => {
+        Command::Stability {
+            filter,
+            list,
+            resume,
+            out,
+        } => {
             let cases = registry::stability_cases()
                 .into_iter()
                 .filter(|c| filter.as_deref().is_none_or(|f| c.name().contains(f)))
                 .collect();
-            run_cases(cases, Level::Paper, list, false, &out)
+            let how = Selection {
+                list,
+                candidates: false,
+                resume,
+            };
+            run_cases(cases, Level::Paper, how, false, &out)
         }
         Command::Sweep {
             case,
             resolutions,
             kernels,
             integrators,
+            resume,
             out,
         } => {
             let kernels: Vec<KernelChoice> = kernels.into_iter().map(Into::into).collect();
             let integrators: Vec<IntegratorChoice> = integrators.into_iter().map(Into::into).collect();
             let numerics = Numerics::pairs(&kernels, &integrators);
-            run_sweep_of(&case, &resolutions, &numerics, &out)
+            run_sweep_of(&case, (&resolutions, &numerics), &out, resume)
         }
         Command::Cfl { side, iterations } => {
             for (integrator, low, high) in [
@@ -232,12 +264,19 @@ fn main() -> ExitCode {
     }
 }
 
-fn run_all(
-    filter: Option<&str>,
-    level: Level,
-    (list, candidates): (bool, bool),
-    out: &std::path::Path,
-) -> ExitCode {
+/// How `all` and `stability` take their cases.
+#[derive(Clone, Copy)]
+struct Selection {
+    /// List them instead of running them.
+    list: bool,
+    /// The candidates instead of the gated cases.
+    candidates: bool,
+    /// Continue each from its checkpoint.
+    resume: bool,
+}
+
+fn run_all(filter: Option<&str>, level: Level, how: Selection, out: &std::path::Path) -> ExitCode {
+    let Selection { list, candidates, .. } = how;
     let cases = registry::select(filter, candidates);
     if cases.is_empty() && !list {
         if candidates && filter.is_none() {
@@ -249,11 +288,11 @@ fn run_all(
         return ExitCode::FAILURE;
     }
     let gate = level == Level::Quick && !candidates;
-    let validation = run_cases(cases, level, list, gate, out);
+    let validation = run_cases(cases, level, how, gate, out);
     if list || level != Level::Paper || candidates {
         return validation;
     }
-    run_paper_sweeps(filter, out);
+    run_paper_sweeps(filter, out, how.resume);
     let hard: Vec<_> = registry::stability_cases()
         .into_iter()
         .filter(|c| filter.is_none_or(|f| c.name().contains(f)))
@@ -261,7 +300,8 @@ fn run_all(
     let stability = if hard.is_empty() {
         ExitCode::SUCCESS
     } else {
-        run_cases(hard, level, false, false, &out.join("stability"))
+        let how = Selection { list: false, ..how };
+        run_cases(hard, level, how, false, &out.join("stability"))
     };
     if validation == ExitCode::SUCCESS {
         stability
@@ -270,16 +310,17 @@ fn run_all(
     }
 }
 
-/// Runs `cases` at `level` (or lists them), comparing each summary with its
-/// snapshot where `compare_snapshots`; writes the report into `out`.
+/// Runs `cases` at `level` (or lists them), each afresh or from its
+/// checkpoint as `how` says, comparing each summary with its snapshot where
+/// `compare_snapshots`; writes the report into `out`.
 fn run_cases(
     cases: Vec<&'static dyn registry::Case>,
     level: Level,
-    list: bool,
+    how: Selection,
     compare_snapshots: bool,
     out: &std::path::Path,
 ) -> ExitCode {
-    if list {
+    if how.list {
         for c in &cases {
             println!("{:28} {}", c.name(), c.description());
         }
@@ -288,7 +329,12 @@ fn run_cases(
     let mut results = Vec::new();
     for case in cases {
         eprintln!("running {} ({level:?})", case.name());
-        let outcome = case.run(level, &out.join(case.name())).map_err(|e| e.to_string());
+        let folder = out.join(case.name());
+        if let Err(e) = start_afresh_unless(how.resume, &folder) {
+            eprintln!("{e}");
+            return ExitCode::FAILURE;
+        }
+        let outcome = case.run(level, &folder).map_err(|e| e.to_string());
         let snapshot_change = match &outcome {
             Ok(o) if compare_snapshots => snapshot::compare(case.name(), o).err(),
             _ => None,
@@ -316,10 +362,22 @@ fn run_cases(
     }
 }
 
+/// Removes the checkpoint a case's last run left in `folder`, unless the
+/// case is to `resume` from it.
+fn start_afresh_unless(resume: bool, folder: &std::path::Path) -> Result<(), String> {
+    let path = folder.join(sph_validate::cases::CHECKPOINT_FILE);
+    if resume || !path.exists() {
+        return Ok(());
+    }
+    std::fs::remove_file(&path)
+        .map_err(|e| format!("cannot remove the old checkpoint {}: {e}", path.display()))
+}
+
 /// The paper level's sweeps: every case with one that the filter selects,
-/// at its default resolutions, with every kernel and integrator. They
-/// report; they do not gate.
-fn run_paper_sweeps(filter: Option<&str>, out: &std::path::Path) {
+/// at its default resolutions, with every kernel and integrator (those
+/// already in their CSV taken from it where `resume`). They report; they
+/// do not gate.
+fn run_paper_sweeps(filter: Option<&str>, out: &std::path::Path, resume: bool) {
     let numerics = Numerics::every();
     for case in sweep::sweepable() {
         if filter.is_some_and(|f| !case.name().contains(f)) {
@@ -327,13 +385,18 @@ fn run_paper_sweeps(filter: Option<&str>, out: &std::path::Path) {
         }
         eprintln!("sweeping {}", case.name());
         let folder = out.join(format!("sweep-{}", case.name()));
-        if let Err(e) = sweep::run_sweep(case, &case.default_resolutions(), &numerics, &folder) {
+        if let Err(e) = sweep::run_sweep(case, &case.default_resolutions(), &numerics, &folder, resume) {
             eprintln!("sweep {}: {e}", case.name());
         }
     }
 }
 
-fn run_sweep_of(name: &str, resolutions: &[usize], numerics: &[Numerics], out: &std::path::Path) -> ExitCode {
+fn run_sweep_of(
+    name: &str,
+    (resolutions, numerics): (&[usize], &[Numerics]),
+    out: &std::path::Path,
+    resume: bool,
+) -> ExitCode {
     let Some(case) = sweep::find(name) else {
         let names: Vec<_> = sweep::sweepable().iter().map(|s| s.name()).collect();
         eprintln!(
@@ -347,7 +410,13 @@ fn run_sweep_of(name: &str, resolutions: &[usize], numerics: &[Numerics], out: &
     } else {
         resolutions.to_vec()
     };
-    match sweep::run_sweep(case, &resolutions, numerics, &out.join(format!("sweep-{name}"))) {
+    match sweep::run_sweep(
+        case,
+        &resolutions,
+        numerics,
+        &out.join(format!("sweep-{name}")),
+        resume,
+    ) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("sweep {name}: {e}");

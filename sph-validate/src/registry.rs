@@ -89,7 +89,7 @@ impl Check {
 }
 
 /// What a run cost.
-#[derive(Debug, Clone, Copy, Default, Serialize)]
+#[derive(Debug, Clone, Copy, Default, Serialize, serde::Deserialize)]
 pub struct Cost {
     /// Particles (at the start of the run).
     pub particles: usize,

@@ -5,6 +5,10 @@
 //!
 //! A run that goes unstable is a result, not an abort: its row carries the
 //! reason and no error, and the sweep goes on.
+//!
+//! `sweep.csv` is rewritten after every run, so that it shows the sweep so
+//! far; a sweep resumed (`--resume`) takes the runs already in it from it
+//! instead of running them again.
 
 use crate::cases::cylinder::CASE as CYLINDER;
 use crate::cases::open_channel::{RE10, RE100};
@@ -13,7 +17,7 @@ use crate::cases::write_csv;
 use crate::figures::{line_chart, Axes, Series};
 use crate::registry::{Case, Cost};
 use plotters::prelude::SeriesLabelPosition;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sph_core::kernel::KernelChoice;
 use sph_core::params::{IntegratorChoice, Parameters};
 use std::error::Error;
@@ -41,8 +45,9 @@ pub fn find(name: &str) -> Option<&'static dyn Sweep> {
     sweepable().into_iter().find(|s| s.name() == name)
 }
 
-/// The kernel and integrator of one series of a sweep.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// The kernel and integrator of one series of a sweep (by default the
+/// solver's: Wendland C2 and the leapfrog).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Numerics {
     /// The smoothing kernel, at [`Numerics::smoothing_ratio`].
     pub kernel: KernelChoice,
@@ -111,9 +116,10 @@ impl Numerics {
 }
 
 /// One run of a sweep.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct SweepRow {
-    /// The kernel and integrator of the run (the CSV has them by name).
+    /// The kernel and integrator of the run (the CSV has them by name; a
+    /// row read back from it has the default until matched to its run).
     #[serde(skip)]
     pub numerics: Numerics,
     /// The kernel (its name).
@@ -161,13 +167,18 @@ pub fn convergence_order(points: &[(usize, f64)]) -> Option<f64> {
 }
 
 /// Runs `case` at every resolution with every numerics, printing each run,
-/// and writes `sweep.csv` and `sweep.png` into `out`.
+/// and writes `sweep.csv` (after every run) and `sweep.png` into `out`;
+/// with `resume`, the runs already in `out`'s `sweep.csv` are taken from it.
 pub fn run_sweep(
     case: &dyn Sweep,
     resolutions: &[usize],
     numerics: &[Numerics],
     out: &Path,
+    resume: bool,
 ) -> Result<Vec<SweepRow>, Box<dyn Error>> {
+    let csv = out.join("sweep.csv");
+    let done = if resume { rows_in(&csv)? } else { Vec::new() };
+    std::fs::create_dir_all(out)?;
     let mut rows = Vec::new();
     for &n in numerics {
         for &resolution in resolutions {
@@ -177,16 +188,28 @@ pub fn run_sweep(
                 n.label(),
                 case.resolution_unit()
             );
-            let row = match case.measure(resolution, n) {
-                Ok((error, cost)) => row(n, resolution, cost, error, String::new()),
-                Err(e) => row(n, resolution, Cost::default(), f64::NAN, e.to_string()),
+            let planned = row(n, resolution, Cost::default(), f64::NAN, String::new());
+            let row = match done.iter().find(|r| r.is_run_of(&planned)) {
+                Some(r) => {
+                    eprintln!("(from {})", csv.display());
+                    SweepRow {
+                        numerics: n,
+                        ..r.clone()
+                    }
+                }
+                None => match case.measure(resolution, n) {
+                    Ok((error, cost)) => row(n, resolution, cost, error, String::new()),
+                    Err(e) => SweepRow {
+                        failure: e.to_string(),
+                        ..planned
+                    },
+                },
             };
             println!("{}", describe(&row));
             rows.push(row);
+            write_csv(&csv, &[], &rows)?;
         }
     }
-    std::fs::create_dir_all(out)?;
-    write_csv(&out.join("sweep.csv"), &[], &rows)?;
     figure(case, numerics, &rows, &out.join("sweep.png"))?;
     for &n in numerics {
         let order = convergence_order(&series(&rows, n, |r| (r.resolution, r.error)));
@@ -200,6 +223,34 @@ pub fn run_sweep(
         }
     }
     Ok(rows)
+}
+
+/// The rows of the sweep CSV at `path`; none where there is no file.
+fn rows_in(path: &Path) -> Result<Vec<SweepRow>, Box<dyn Error>> {
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let mut reader = csv::Reader::from_path(path)?;
+    let rows = reader.deserialize().collect::<Result<_, _>>();
+    rows.map_err(|e| format!("{} is not a sweep's CSV: {e}", path.display()).into())
+}
+
+impl SweepRow {
+    /// Whether this row is the run that `planned` names: the same kernel,
+    /// h/Δx, integrator and resolution.
+    fn is_run_of(&self, planned: &SweepRow) -> bool {
+        (
+            &self.kernel,
+            self.smoothing_ratio,
+            &self.integrator,
+            self.resolution,
+        ) == (
+            &planned.kernel,
+            planned.smoothing_ratio,
+            &planned.integrator,
+            planned.resolution,
+        )
+    }
 }
 
 fn row(n: Numerics, resolution: usize, cost: Cost, error: f64, failure: String) -> SweepRow {

@@ -12,7 +12,7 @@ fn a_taylor_green_sweep_writes_every_run_and_its_figure() {
         kernel: KernelChoice::WendlandC2,
         integrator,
     });
-    let rows = sweep::run_sweep(case, &[16, 24], &numerics, &out).expect("the sweep runs");
+    let rows = sweep::run_sweep(case, &[16, 24], &numerics, &out, false).expect("the sweep runs");
     assert_eq!(rows.len(), 4);
     for r in &rows {
         assert!(r.failure.is_empty(), "{r:?}");
@@ -29,5 +29,30 @@ fn a_taylor_green_sweep_writes_every_run_and_its_figure() {
         "{csv}"
     );
     assert!(std::fs::metadata(out.join("sweep.png")).expect("sweep.png").len() > 1000);
+    // Resumed with one more resolution: the four runs are read back from
+    // the CSV (their wall times those measured, not those of new runs),
+    // and only the new one is run.
+    let resumed = sweep::run_sweep(case, &[16, 24, 12], &numerics, &out, true).expect("the sweep resumes");
+    assert_eq!(resumed.len(), 6);
+    let kept: Vec<_> = resumed.iter().filter(|r| r.resolution != 12).collect();
+    for (old, new) in rows.iter().zip(&kept) {
+        assert_eq!(
+            (
+                old.numerics,
+                old.resolution,
+                old.steps,
+                old.wall_time_s.to_bits(),
+                old.error.to_bits()
+            ),
+            (
+                new.numerics,
+                new.resolution,
+                new.steps,
+                new.wall_time_s.to_bits(),
+                new.error.to_bits()
+            )
+        );
+    }
+    assert!(resumed.iter().filter(|r| r.resolution == 12).all(|r| r.steps > 0));
     std::fs::remove_dir_all(&out).ok();
 }

@@ -95,7 +95,7 @@
 //! growing beside the mode. The spline's wider support damps the mode;
 //! the scene keeps it.
 
-use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Monitored};
+use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Checkpoints, Monitored};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{self, interval_mean, shedding};
 use crate::registry::{Case, Check, Cost, Level, Outcome};
@@ -244,7 +244,7 @@ impl Case for Cylinder {
         let lv = settings(level);
         let scene = self.scene(lv.across, lv.end)?;
         let label = format!("{} D/Δx = {}", self.name(), lv.across);
-        let Forces { t, cd, cl, run } = simulate(&scene, &label)?;
+        let Forces { t, cd, cl, run } = simulate(&scene, &label, Some(&Checkpoints::of_case(out)))?;
         if let Some(stopped) = run.coarse_stop(level, out)? {
             return Ok(stopped);
         }
@@ -358,7 +358,11 @@ pub(crate) struct Forces {
 /// Runs `scene` to its end (or a failed step), watched by a [`crate::health::Health`]
 /// monitor, and reads C_D(t) and C_L(t) = 2F/(ρU²D) off the force history
 /// of its cylinder.
-pub(crate) fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Error>> {
+pub(crate) fn simulate(
+    scene: &Scene,
+    label: &str,
+    checkpoints: Option<&Checkpoints>,
+) -> Result<Forces, Box<dyn Error>> {
     let density = scene.parameters.reference_density;
     let built = scene.build()?;
     let history = built
@@ -368,7 +372,7 @@ pub(crate) fn simulate(scene: &Scene, label: &str) -> Result<Forces, Box<dyn Err
         .1
         .clone();
     let end = scene.run.end_time;
-    let run = run_monitored(scene, built, end, label, |_| Ok(()))?;
+    let run = run_monitored(scene, built, (end, label), checkpoints, &mut (), |_, _| Ok(()))?;
     let samples = history.lock().expect("force history").clone();
     let (mut t, mut cd, mut cl) = (Vec::new(), Vec::new(), Vec::new());
     for s in &samples {
@@ -403,7 +407,7 @@ impl Sweep for Cylinder {
         let mut scene = self.scene(resolution, PAPER.end)?;
         numerics.apply(&mut scene.parameters);
         let label = format!("{} D/Δx = {resolution}, {}", self.name(), numerics.label());
-        let Forces { t, cd, cl, run } = simulate(&scene, &label)?;
+        let Forces { t, cd, cl, run } = simulate(&scene, &label, None)?;
         let cost = run.completed()?.cost;
         let s = shedding(&t, &cd, &cl, SHEDDING_FROM, SMOOTHING)?;
         Ok((largest_shedding_error(&s), cost))

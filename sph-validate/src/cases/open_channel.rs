@@ -260,7 +260,7 @@ impl OpenChannel {
         // or after it (to rounding); the run ends with the last.
         let sampled = |t: f64| t * flow.time_unit * (1.0 - 1e-12);
         let mut next = 1.0;
-        let run = run_monitored(scene, built, sampled(end), label, |sim| {
+        let run = run_monitored(scene, built, (sampled(end), label), None, &mut (), |sim, _| {
             if sim.time() >= sampled(next) {
                 history.push(self.history_row(sim, flow, &msep_points)?);
                 next += 1.0;

@@ -240,7 +240,7 @@
 //!   resists its own emptying (Re = 389's inflow ran into a jet with
 //!   backflow beside its walls, a particle into the top wall at t = 148).
 
-use crate::cases::{graded, run_monitored, smoke_steps, write_csv};
+use crate::cases::{graded, run_monitored, smoke_steps, write_csv, Checkpoints};
 use crate::figures::{flow_snapshot, line_chart, Axes, Series};
 use crate::metrics::{
     fluid_mass, recirculation, relative_change, relative_l2, streamwise_velocity, wall_shear_rate,
@@ -438,7 +438,7 @@ pub static RE100: BackwardFacingStep = BackwardFacingStep {
 };
 
 /// One sample of the run's history.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 struct HistoryRow {
     /// Time (s).
     t: f64,
@@ -459,7 +459,7 @@ impl HistoryRow {
 }
 
 /// One instant of the reattachment length.
-#[derive(Debug, Clone, Copy, serde::Serialize)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 struct ReattachmentSample {
     /// Time (s).
     t: f64,
@@ -785,26 +785,38 @@ impl Case for BackwardFacingStep {
         let u_avg = self.mean_inlet_velocity(&scene.parameters);
         let end = scene.run.end_time;
         let built = scene.build()?;
-        let mut history = vec![HistoryRow::of(&built.simulation)];
         let interval = end / HISTORY_SAMPLES as f64;
         let label = format!("{} Δx = {:.3}", self.name, scene.parameters.particle_spacing);
         let xr_times = last_half(end);
-        let mut xr_samples: Vec<ReattachmentSample> = Vec::new();
-        let run = run_monitored(&scene, built, end, &label, |sim| {
-            if sim.time() >= history.len() as f64 * interval * (1.0 - 1e-12) {
-                history.push(HistoryRow::of(sim));
-            }
-            if xr_times
-                .get(xr_samples.len())
-                .is_some_and(|&t| sim.time() >= t * (1.0 - 1e-12))
-            {
-                xr_samples.push(ReattachmentSample {
-                    t: sim.time(),
-                    xr_over_s: reattachment_length(sim, u_avg),
-                });
-            }
-            Ok(())
-        })?;
+        // The run's history and its instants of x_r/S, kept in its checkpoints.
+        let mut record: (Vec<HistoryRow>, Vec<ReattachmentSample>) =
+            (vec![HistoryRow::of(&built.simulation)], Vec::new());
+        let checkpoints = Checkpoints::of_case(out);
+        let span = (end, label.as_str());
+        let run = run_monitored(
+            &scene,
+            built,
+            span,
+            Some(&checkpoints),
+            &mut record,
+            |sim, record| {
+                let (history, xr_samples) = record;
+                if sim.time() >= history.len() as f64 * interval * (1.0 - 1e-12) {
+                    history.push(HistoryRow::of(sim));
+                }
+                if xr_times
+                    .get(xr_samples.len())
+                    .is_some_and(|&t| sim.time() >= t * (1.0 - 1e-12))
+                {
+                    xr_samples.push(ReattachmentSample {
+                        t: sim.time(),
+                        xr_over_s: reattachment_length(sim, u_avg),
+                    });
+                }
+                Ok(())
+            },
+        )?;
+        let (history, xr_samples) = record;
         if let Some(stopped) = run.coarse_stop(level, out)? {
             return Ok(stopped);
         }

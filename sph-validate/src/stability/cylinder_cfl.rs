@@ -85,7 +85,8 @@ impl CylinderCfl {
         scene.parameters.cfl = Some(cfl);
         let built = scene.build()?;
         let label = format!("{} {integrator:?} CFL {cfl:.3}", self.name());
-        let run = run_monitored(&scene, built, scene.run.end_time, &label, |_| Ok(()))?;
+        let span = (scene.run.end_time, label.as_str());
+        let run = run_monitored(&scene, built, span, None, &mut (), |_, _| Ok(()))?;
         let mut checks = vec![run.reached()];
         checks.extend(
             run.health

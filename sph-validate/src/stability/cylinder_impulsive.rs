@@ -114,8 +114,8 @@ impl Case for CylinderImpulsive {
     fn run(&self, _level: Level, out: &Path) -> Result<Outcome, Box<dyn Error>> {
         let impulsive_scene = self.scene(ACROSS, END)?;
         let ramped_scene = CYLINDER.scene(ACROSS, END)?;
-        let impulsive = simulate(&impulsive_scene, &format!("{} impulsive", self.name()))?;
-        let ramped = simulate(&ramped_scene, &format!("{} ramped", self.name()))?;
+        let impulsive = simulate(&impulsive_scene, &format!("{} impulsive", self.name()), None)?;
+        let ramped = simulate(&ramped_scene, &format!("{} ramped", self.name()), None)?;
         std::fs::create_dir_all(out)?;
         let mut checks = Vec::new();
         let runs = [("impulsive", &impulsive), ("ramped", &ramped)];

@@ -85,7 +85,8 @@ impl Case for Pulsatile {
         };
         let mut samples = vec![sample(&built.simulation)];
         let interval = period / PER_PERIOD as f64;
-        let run = run_monitored(&scene, built, end * (1.0 - 1e-12), self.name(), |sim| {
+        let span = (end * (1.0 - 1e-12), self.name());
+        let run = run_monitored(&scene, built, span, None, &mut (), |sim, _| {
             if sim.time() >= samples.len() as f64 * interval * (1.0 - 1e-9) {
                 samples.push(sample(sim));
             }

@@ -96,7 +96,7 @@ impl Case for StepRe600 {
         let times = last_half(end);
         let mut instants: Vec<Instant> = Vec::new();
         let label = format!("{} Δx = {QUICK_SPACING:.3}", self.name());
-        let run = run_monitored(&scene, built, end, &label, |sim| {
+        let run = run_monitored(&scene, built, (end, &label), None, &mut (), |sim, _| {
             if times
                 .get(instants.len())
                 .is_some_and(|&t| sim.time() >= t * (1.0 - 1e-12))
