@@ -273,15 +273,12 @@ impl<const D: usize> CellGrid<D> {
         radius: f64,
         periodicity: &Periodicity<D>,
     ) -> Result<(), GridError> {
-        if let Some(index) = positions.iter().position(|x| !x.iter().all(|v| v.is_finite())) {
-            return Err(GridError::NonFinitePosition { index });
-        }
-        let mut lo = Vector::<D>::repeat(f64::INFINITY);
-        let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
-        for x in positions {
-            lo = lo.inf(x);
-            hi = hi.sup(x);
-        }
+        let (lo, hi) = bounds(positions).ok_or_else(|| GridError::NonFinitePosition {
+            index: positions
+                .par_iter()
+                .position_first(|x| !x.iter().all(|v| v.is_finite()))
+                .expect("a position that is not finite"),
+        })?;
         self.radius = radius;
         for d in 0..D {
             let per_support = cells_per_support(d) as f64;
@@ -531,6 +528,25 @@ impl<const D: usize> CellGrid<D> {
 /// ⌊v⌋ for |v| < 2^52, without the call to libm that `f64::floor`
 /// compiles to on x86-64 without SSE4.1 (a third of the stencil's set-up).
 #[inline(always)]
+/// The componentwise least and greatest of `positions` (±∞ for none), in
+/// parallel (min and max are exact in any order); None if any is not finite.
+fn bounds<const D: usize>(positions: &[Vector<D>]) -> Option<(Vector<D>, Vector<D>)> {
+    let empty = || {
+        (
+            Vector::<D>::repeat(f64::INFINITY),
+            Vector::<D>::repeat(f64::NEG_INFINITY),
+            true,
+        )
+    };
+    let (lo, hi, finite) = positions
+        .par_iter()
+        .fold(empty, |(lo, hi, finite), x| {
+            (lo.inf(x), hi.sup(x), finite && x.iter().all(|v| v.is_finite()))
+        })
+        .reduce(empty, |(a, b, f), (c, d, g)| (a.inf(&c), b.sup(&d), f && g));
+    finite.then_some((lo, hi))
+}
+
 fn floor_to_isize(v: f64) -> isize {
     let toward_zero = v as isize;
     toward_zero - ((toward_zero as f64) > v) as isize

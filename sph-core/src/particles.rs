@@ -12,6 +12,7 @@
 //! error, not a silently scrambled array.
 
 use crate::math::Vector;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// The role of a particle (paper Fig. 1: fluid, wall, inflow and outflow sets).
@@ -318,9 +319,12 @@ pub struct PermutationScratch<const D: usize> {
     ids: Vec<u64>,
 }
 
-fn gather<T: Copy>(field: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32]) {
+/// `field` reordered so that slot k holds what slot `order[k]` held, in
+/// parallel (each slot is a plain copy: the same on any number of threads).
+fn gather<T: Copy + Send + Sync>(field: &mut Vec<T>, spare: &mut Vec<T>, order: &[u32]) {
     spare.clear();
-    spare.extend(order.iter().map(|&k| field[k as usize]));
+    let source = &*field;
+    spare.par_extend(order.par_iter().map(|&k| source[k as usize]));
     std::mem::swap(field, spare);
 }
 
