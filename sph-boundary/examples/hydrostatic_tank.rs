@@ -8,7 +8,7 @@
 //! ACROSS: particles across the depth (40); C0/√(gH): sound speed (10);
 //! END: t √(g/H) (10); WALL: height of the walls above the water (0.2).
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/integration/common/mod.rs"]
 mod common;
 
 use common::row_means;

@@ -11,7 +11,7 @@
 //! 0.4 %. `federico`: 1.56 % at worst until a frozen outflow particle
 //! enters the bed at t√(g/H) = 38.
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/integration/common/mod.rs"]
 mod common;
 
 use common::open_channel_flow::{msep, open_channel_flow, viscosity, Inflow, Settings, DEPTH, G};

@@ -20,7 +20,7 @@
 //! `guided` makes both buffers move their particles along their normal only
 //! (`OpenBoundary::guided`).
 
-#[path = "../tests/common/mod.rs"]
+#[path = "../tests/integration/common/mod.rs"]
 mod common;
 
 use common::open_channel::{open_channel, Settings, HEIGHT, LENGTH};

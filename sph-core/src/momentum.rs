@@ -29,7 +29,7 @@
 //! p = 0 and the difference form as p_i, the open channel's buffers sank
 //! and the run stopped at step 20 (the scene refuses the combination); with
 //! an evolved, guided inflow (the pressure-driven Poiseuille channel of
-//! sph-boundary/tests/open_poiseuille.rs, both steps) the runs went
+//! sph-boundary/tests/integration/open_poiseuille.rs, both steps) the runs went
 //! unstable within 250–1125 steps. (The symmetric form of the gauge
 //! pressure p − p_b, tried for the cylinder channel, let an outflow
 //! particle into the free-slip wall beside the far end at step 57 of its

@@ -48,7 +48,7 @@ impl IntegratorChoice {
 /// column needs the pressure difference ρ a0 L between its ends (15ρU² for
 /// the cylinder channel, 4 % of ρ0 at c0 = 20U) and gets it only from an
 /// acoustic wave that rings between its ends: measured on that channel
-/// without its cylinder (sph-io/tests/start_acceleration.rs), the pressure
+/// without its cylinder (sph-io/tests/integration/start_acceleration.rs), the pressure
 /// reached 21.6ρU² and the velocity was 23 % off U after the ramp; with
 /// the start acceleration, 0.24ρU² and 0.6 %. The velocity field is that
 /// of the fluid pushed by its inflow (a uniform body force and a uniform

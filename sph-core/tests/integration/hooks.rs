@@ -1,7 +1,7 @@
 //! Boundary hooks are called at their fixed points of a step, and may add
 //! and remove particles where the contract allows it.
 
-mod common;
+use crate::common;
 
 use sph_core::prelude::*;
 use std::sync::{Arc, Mutex};

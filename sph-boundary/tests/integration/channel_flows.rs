@@ -4,7 +4,7 @@
 //! (started from a lattice disordered by ±0.1Δx, so that the walls meet an
 //! irregular fluid).
 
-mod common;
+use crate::common;
 
 use common::{relative_l2, row_means, simulation, WallSpec};
 use sph_boundary::{ForceHistory, WallCondition};

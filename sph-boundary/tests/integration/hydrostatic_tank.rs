@@ -18,7 +18,7 @@
 //! 2 % low by t √(g/H) = 20. Brim-full (no wall particles above the water)
 //! the same tank stays within 1 % to t √(g/H) = 10.
 
-mod common;
+use crate::common;
 
 use common::row_means;
 use common::tank::{settle, tank, Settings, DEPTH, G, RHO};

@@ -8,7 +8,7 @@
 //! `fed`), run 400 steps (0.9 flow-through times: about 900 particles
 //! created and as many deleted).
 
-mod common;
+use crate::common;
 
 use common::open_channel::{open_channel, Settings, HEIGHT};
 use sph_boundary::{BufferLog, WallCondition};

@@ -2,7 +2,7 @@
 //! Eq. 3 and of the shifting law vanishes by symmetry, so any velocity that
 //! appears is a defect of the discretization or of the integrator.
 
-mod common;
+use crate::common;
 
 use sph_core::prelude::*;
 

@@ -25,7 +25,7 @@
 //! flow-through times (not guided, it went unstable at step 4001, a density
 //! 10 % off).
 
-mod common;
+use crate::common;
 
 use common::open_channel::{open_channel, Settings, HEIGHT, LENGTH};
 use common::{relative_l2, row_means_in};

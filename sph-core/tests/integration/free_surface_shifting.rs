@@ -8,8 +8,6 @@
 //! density). Its thickness is measured as the mean y of the top row minus
 //! the mean y of the bottom row.
 
-mod common;
-
 use sph_core::prelude::*;
 use sph_core::random::SplitMix64;
 use sph_geometry::lattice::cartesian_lattice;

@@ -2,7 +2,7 @@
 //! per particle in a fixed order and nothing is reduced with floating-point
 //! atomics, so 1 and 2 rayon threads give bit-identical states.
 
-mod common;
+use crate::common;
 
 use sph_core::prelude::*;
 use sph_core::random::SplitMix64;

@@ -3,7 +3,7 @@
 //! thrown at its centre at up to 10 % of the sound speed (ten times what its
 //! Mach number allows) leaves the density limit at once.
 
-mod common;
+use crate::common;
 
 use sph_core::prelude::*;
 

@@ -13,7 +13,7 @@
 //! t√(g/H) = 38 (the proposed inflow over the same time: 0.266 %, 0.066 %),
 //! when a frozen outflow particle next to the bed enters it.
 
-mod common;
+use crate::common;
 
 use common::open_channel_flow::{msep, open_channel_flow, viscosity, Inflow, Settings, DEPTH, G};
 use sph_core::prelude::*;

@@ -5,7 +5,7 @@
 //! whether the rates' pass scans the cells or replays the neighbours the
 //! renormalization's pass recorded (`StreamMode`).
 
-mod common;
+use crate::common;
 
 use sph_core::kernel::{QuinticSpline, ScaledKernel};
 use sph_core::momentum::{PressureForm, ViscousTerm};

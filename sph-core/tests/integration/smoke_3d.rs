@@ -6,7 +6,7 @@
 //! second order in t); at 12³ particles the smoke test asks for that rate
 //! within 20 %.
 
-mod common;
+use crate::common;
 
 use sph_core::prelude::*;
 use std::f64::consts::PI;

@@ -1,7 +1,7 @@
 //! A fluid particle that crosses a wall stops the run with an error naming
 //! the particle, the wall, its position and the step.
 
-mod common;
+use crate::common;
 
 use common::{simulation, WallSpec};
 use sph_boundary::WallCondition;

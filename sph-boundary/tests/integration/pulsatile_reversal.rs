@@ -18,7 +18,7 @@
 //! the start-up. Measured: worst 0.18 % over periods 2–4, fluid count
 //! +0.00 %.
 
-mod common;
+use crate::common;
 
 use common::open_channel::{open_channel, Settings, HEIGHT, LENGTH};
 use common::row_means_in;

@@ -8,7 +8,7 @@
 //! averaged over the second half of the run, after the start-up waves.
 //! Measured: −0.25 % (−0.72 % before the walls kept their particle volumes).
 
-mod common;
+use crate::common;
 
 use common::tank::{settled_tank, Settings, DEPTH, G, RHO};
 

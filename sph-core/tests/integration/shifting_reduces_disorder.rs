@@ -7,7 +7,7 @@
 //! is at rest with uniform density, so pressure and velocity stay zero and
 //! only shifting moves the particles.
 
-mod common;
+use crate::common;
 
 use sph_core::kernel::{ScaledKernel, WendlandC2};
 use sph_core::neighbours::NeighbourList;
