@@ -525,9 +525,6 @@ impl<const D: usize> CellGrid<D> {
     }
 }
 
-/// ⌊v⌋ for |v| < 2^52, without the call to libm that `f64::floor`
-/// compiles to on x86-64 without SSE4.1 (a third of the stencil's set-up).
-#[inline(always)]
 /// The componentwise least and greatest of `positions` (±∞ for none), in
 /// parallel (min and max are exact in any order); None if any is not finite.
 fn bounds<const D: usize>(positions: &[Vector<D>]) -> Option<(Vector<D>, Vector<D>)> {
@@ -547,6 +544,9 @@ fn bounds<const D: usize>(positions: &[Vector<D>]) -> Option<(Vector<D>, Vector<
     finite.then_some((lo, hi))
 }
 
+/// ⌊v⌋ for |v| < 2^52, without the call to libm that `f64::floor`
+/// compiles to on x86-64 without SSE4.1 (a third of the stencil's set-up).
+#[inline(always)]
 fn floor_to_isize(v: f64) -> isize {
     let toward_zero = v as isize;
     toward_zero - ((toward_zero as f64) > v) as isize

@@ -78,10 +78,14 @@ struct WorstDensity {
 /// What a [`Health`] monitor has seen, as a run's checkpoint keeps it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct HealthState {
+    /// The fluid's mass at the start.
     start_mass: f64,
+    /// Simulated time of the next stored sample.
     next: f64,
     samples: Vec<HealthSample>,
+    /// max |ρ − ρ0|/ρ0 over every step, where and when it was reached.
     worst_density: WorstDensity,
+    /// The most fluid particles in solids at any step.
     worst_in_solids: usize,
 }
 
@@ -91,14 +95,9 @@ pub struct Health {
     spacing: f64,
     reference_density: f64,
     buffers: Vec<(String, BufferLog)>,
-    start_mass: f64,
     interval: f64,
-    next: f64,
-    samples: Vec<HealthSample>,
-    /// max |ρ − ρ0|/ρ0 over every step, where and when it was reached.
-    worst_density: WorstDensity,
-    /// The most fluid particles in solids at any step.
-    worst_in_solids: usize,
+    /// What it has seen so far.
+    seen: HealthState,
 }
 
 impl Health {
@@ -112,12 +111,14 @@ impl Health {
             spacing: prm.particle_spacing,
             reference_density: prm.reference_density,
             buffers: buffers.to_vec(),
-            start_mass: fluid_mass(sim.particles()),
             interval: end / SAMPLES as f64,
-            next: 0.0,
-            samples: Vec::new(),
-            worst_density: WorstDensity::default(),
-            worst_in_solids: 0,
+            seen: HealthState {
+                start_mass: fluid_mass(sim.particles()),
+                next: 0.0,
+                samples: Vec::new(),
+                worst_density: WorstDensity::default(),
+                worst_in_solids: 0,
+            },
         };
         health.observe(sim);
         health
@@ -127,52 +128,42 @@ impl Health {
     /// when the interval has passed.
     pub fn observe(&mut self, sim: &Simulation<2>) {
         let (variation, at) = self.density_variation(sim.particles());
-        if variation > self.worst_density.variation {
+        if variation > self.seen.worst_density.variation {
             let p = sim.particles();
-            self.worst_density = WorstDensity {
+            self.seen.worst_density = WorstDensity {
                 variation,
                 step: sim.step_count(),
                 id: at.map_or(0, |i| p.id[i]),
                 position: at.map_or([f64::NAN; 2], |i| [p.position[i].x, p.position[i].y]),
             };
         }
-        if sim.time() >= self.next {
-            self.next += self.interval;
+        if sim.time() >= self.seen.next {
+            self.seen.next += self.interval;
             let sample = self.sample(sim, variation);
-            self.worst_in_solids = self.worst_in_solids.max(sample.in_solids);
-            self.samples.push(sample);
+            self.seen.worst_in_solids = self.seen.worst_in_solids.max(sample.in_solids);
+            self.seen.samples.push(sample);
         }
     }
 
     /// What the monitor has seen so far, for a checkpoint of its run.
     pub fn state(&self) -> HealthState {
-        HealthState {
-            start_mass: self.start_mass,
-            next: self.next,
-            samples: self.samples.clone(),
-            worst_density: self.worst_density,
-            worst_in_solids: self.worst_in_solids,
-        }
+        self.seen.clone()
     }
 
     /// The monitor as it was when `state` was taken, for a run resumed
     /// from its checkpoint (the scene's solids and boundaries are its own).
     pub fn restore(&mut self, state: HealthState) {
-        self.start_mass = state.start_mass;
-        self.next = state.next;
-        self.samples = state.samples;
-        self.worst_density = state.worst_density;
-        self.worst_in_solids = state.worst_in_solids;
+        self.seen = state;
     }
 
     /// max |ρ − ρ0|/ρ0 over the fluid at any step so far.
     pub fn max_density_variation(&self) -> f64 {
-        self.worst_density.variation
+        self.seen.worst_density.variation
     }
 
     /// The stored samples.
     pub fn samples(&self) -> &[HealthSample] {
-        &self.samples
+        &self.seen.samples
     }
 
     /// max |ρ − ρ0|/ρ0 over the fluid, and the particle (index) with it.
@@ -213,7 +204,7 @@ impl Health {
             fluid: p.count(ParticleKind::Fluid),
             fluid_mass,
             boundaries,
-            mass_balance: (fluid_mass - self.start_mass - passed_in) / self.start_mass,
+            mass_balance: (fluid_mass - self.seen.start_mass - passed_in) / self.seen.start_mass,
         }
     }
 
@@ -232,13 +223,14 @@ impl Health {
             step,
             id,
             position: [x, y],
-        } = self.worst_density;
+        } = self.seen.worst_density;
         let balance = self
+            .seen
             .samples
             .iter()
             .map(|s| s.mass_balance.abs())
             .fold(0.0, f64::max);
-        let deepest = self.samples.iter().map(|s| s.deepest).fold(0.0, f64::max);
+        let deepest = self.seen.samples.iter().map(|s| s.deepest).fold(0.0, f64::max);
         let mut checks = vec![
             Check::new(
                 &format!(
@@ -251,7 +243,7 @@ impl Health {
             ),
             Check::new(
                 "most fluid particles in solids at once",
-                self.worst_in_solids as f64,
+                self.seen.worst_in_solids as f64,
                 0.0,
                 0.0,
                 &format!("deeper than {PENETRATION_DEPTH} Δx, the walls' criterion"),
@@ -270,7 +262,7 @@ impl Health {
                 "round-off: M(t) − M(0) = Σ net mass through the thresholds",
             ),
         ];
-        if let (Some(first), Some(last)) = (self.samples.first(), self.samples.last()) {
+        if let (Some(first), Some(last)) = (self.seen.samples.first(), self.seen.samples.last()) {
             for ((name, _), totals) in self.buffers.iter().zip(&last.boundaries) {
                 checks.push(Check::reported(
                     &format!("{name}: particles created"),
@@ -312,7 +304,7 @@ impl Health {
             header.push(format!("{name}_created"));
             header.push(format!("{name}_deleted"));
         }
-        let rows = self.samples.iter().map(|s| {
+        let rows = self.seen.samples.iter().map(|s| {
             let mut row = vec![
                 s.time,
                 s.step as f64,
@@ -330,9 +322,9 @@ impl Health {
         });
         let header: Vec<&str> = header.iter().map(String::as_str).collect();
         write_csv(&out.join("health.csv"), &header, rows)?;
-        let n0 = self.samples.first().map_or(1.0, |s| s.fluid as f64);
+        let n0 = self.seen.samples.first().map_or(1.0, |s| s.fluid as f64);
         let over_time = |f: &dyn Fn(&HealthSample) -> f64| -> Vec<(f64, f64)> {
-            self.samples.iter().map(|s| (s.time, f(s))).collect()
+            self.seen.samples.iter().map(|s| (s.time, f(s))).collect()
         };
         line_chart(
             &out.join("health.png"),
