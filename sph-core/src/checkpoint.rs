@@ -3,21 +3,22 @@
 //! stopped.
 //!
 //! Between two steps a run holds its particles (in their current order,
-//! with the counter of stable ids), the time and step count, the last time
-//! step, the largest acceleration of the last momentum evaluation (the next
-//! time step depends on it), the rates of the last continuity evaluation
-//! (the leapfrog's first half-kick of the density uses them: they are taken
-//! before shifting, so recomputing them after a restart would differ), and
-//! whatever each boundary keeps ([`crate::hooks::Boundary::save_state`]).
+//! with the counter of stable ids, and each with the density rate of the
+//! last continuity evaluation: the leapfrog's first half-kick of the density
+//! uses it, and it was taken before shifting, so recomputing it after a
+//! restart would differ), the time and step count, the last time step, the
+//! largest acceleration of the last momentum evaluation (the next time step
+//! depends on it), and whatever each boundary keeps
+//! ([`crate::hooks::Boundary::save_state`]).
 //! Everything else is rebuilt within a step.
 
 use crate::particles::Particles;
-use crate::rates::Rates;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
-/// The format version written in every checkpoint.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+/// The format version written in every checkpoint (2: the density rates
+/// are the particles' own, no longer a list of rates beside them).
+pub const CHECKPOINT_FORMAT: u32 = 2;
 
 /// The state of a run between two steps (module doc).
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -34,9 +35,7 @@ pub struct Checkpoint<const D: usize> {
     pub max_acceleration: f64,
     /// The particles, in their current order.
     pub particles: Particles<D>,
-    /// The rates of the last evaluation, one per particle.
-    pub rates: Vec<Rates<D>>,
-    /// Whether those rates belong to the particles as they are.
+    /// Whether the particles' density rates are those of the last step's end.
     pub rates_current: bool,
     /// (name, state) of each boundary, in the order they were added.
     pub boundaries: Vec<(String, serde_json::Value)>,
@@ -57,9 +56,9 @@ pub enum RestoreError {
         /// The run's.
         run: Vec<String>,
     },
-    /// The rates do not match the particles.
+    /// The density rates do not match the particles.
     Rates {
-        /// Rates found.
+        /// Density rates found.
         rates: usize,
         /// Particles.
         particles: usize,
@@ -80,7 +79,7 @@ impl fmt::Display for RestoreError {
                 "the checkpoint's boundaries {saved:?} are not the run's {run:?}: restore into the scene it was written from"
             ),
             RestoreError::Rates { rates, particles } => {
-                write!(f, "the checkpoint holds {rates} rates for {particles} particles")
+                write!(f, "the checkpoint holds {rates} density rates for {particles} particles")
             }
             RestoreError::Boundary(e) => write!(f, "{e}"),
         }

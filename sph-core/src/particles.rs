@@ -4,7 +4,8 @@
 //! Fields that are recomputed from the state at every rate evaluation
 //! (renormalization matrices, rates, shifting sums) live in the
 //! [`crate::simulation::Simulation`] that evaluates them; what is here is
-//! the state that a checkpoint must hold.
+//! the state that a checkpoint must hold, the density rate that the
+//! leapfrog carries from one step to the next included.
 //!
 //! Every operation that moves particles ([`Particles::permute`],
 //! [`Particles::swap_remove`], [`Particles::push`]) destructures the struct
@@ -151,6 +152,17 @@ pub struct Particles<const D: usize> {
     /// `before_rates` (the core resets it to none for integrated particles
     /// before every rate evaluation).
     pub shift_constraint: Vec<ShiftConstraint<D>>,
+    /// Dρ_i/dt of the continuity evaluation that ended the last leapfrog
+    /// step: the Dρ^n of the next step's first half-kick
+    /// ([`crate::simulation`]). It is kept with its particle so that sorting,
+    /// removals and the particles a boundary adds between two steps cannot
+    /// hand it to another. A particle added since has none (zero): the
+    /// next step evaluates it first.
+    ///
+    /// (`serde(default)`: a checkpoint of format 1 had none, and is then
+    /// refused by its format number rather than by a missing field.)
+    #[serde(default)]
+    pub density_rate: Vec<f64>,
     /// Stable identifiers: unchanged by sorting and removal, never reused.
     pub id: Vec<u64>,
     next_id: u64,
@@ -169,6 +181,7 @@ impl<const D: usize> Particles<D> {
             group: Vec::new(),
             viscous_velocity: Vec::new(),
             shift_constraint: Vec::new(),
+            density_rate: Vec::new(),
             id: Vec::new(),
             next_id: 0,
         }
@@ -186,7 +199,7 @@ impl<const D: usize> Particles<D> {
         self.position.is_empty()
     }
 
-    /// Appends a particle and returns its new stable id.
+    /// Appends a particle, with no density rate, and returns its new stable id.
     pub fn push(&mut self, p: Particle<D>) -> u64 {
         let Self {
             position,
@@ -198,6 +211,7 @@ impl<const D: usize> Particles<D> {
             group,
             viscous_velocity,
             shift_constraint,
+            density_rate,
             id,
             next_id,
         } = self;
@@ -210,6 +224,7 @@ impl<const D: usize> Particles<D> {
         group.push(p.group);
         viscous_velocity.push(p.velocity);
         shift_constraint.push(ShiftConstraint::FREE);
+        density_rate.push(0.0);
         id.push(*next_id);
         *next_id += 1;
         *next_id - 1
@@ -240,6 +255,7 @@ impl<const D: usize> Particles<D> {
             group,
             viscous_velocity,
             shift_constraint,
+            density_rate,
             id,
             next_id: _,
         } = self;
@@ -252,6 +268,7 @@ impl<const D: usize> Particles<D> {
         group.swap_remove(i);
         viscous_velocity.swap_remove(i);
         shift_constraint.swap_remove(i);
+        density_rate.swap_remove(i);
         id.swap_remove(i);
     }
 
@@ -271,6 +288,7 @@ impl<const D: usize> Particles<D> {
             group,
             viscous_velocity,
             shift_constraint,
+            density_rate,
             id,
             next_id: _,
         } = self;
@@ -283,6 +301,7 @@ impl<const D: usize> Particles<D> {
         gather(group, &mut scratch.groups, order);
         gather(viscous_velocity, &mut scratch.vectors, order);
         gather(shift_constraint, &mut scratch.constraints, order);
+        gather(density_rate, &mut scratch.scalars, order);
         gather(id, &mut scratch.ids, order);
     }
 
@@ -300,6 +319,21 @@ impl<const D: usize> Particles<D> {
         let mut out = Vec::new();
         self.volumes_into(&mut out);
         out
+    }
+
+    /// The id the next particle pushed will get.
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
+    /// Whether an integrated particle ([`ParticleKind::is_integrated`]) with
+    /// an id of at least `first` is here: one pushed since
+    /// [`Particles::next_id`] was `first`.
+    pub fn any_integrated_since(&self, first: u64) -> bool {
+        self.id
+            .par_iter()
+            .zip(self.kind.par_iter())
+            .any(|(&id, kind)| id >= first && kind.is_integrated())
     }
 
     /// Number of particles of the given kind.
@@ -352,9 +386,29 @@ mod tests {
         }
     }
 
+    /// The density rate that [`push_tagged`] gives particle `k`.
+    fn tagged_rate(k: usize) -> f64 {
+        -0.5 - k as f64
+    }
+
+    /// Pushes [`tagged`]`(k)` and gives it [`tagged_rate`]`(k)`, as a step would.
+    fn push_tagged(p: &mut Particles<2>, k: usize) -> u64 {
+        let id = p.push(tagged(k));
+        let last = p.len() - 1;
+        assert_eq!(p.density_rate[last], 0.0, "a new particle has no density rate");
+        p.density_rate[last] = tagged_rate(k);
+        id
+    }
+
     fn assert_consistent(p: &Particles<2>) {
         for i in 0..p.len() {
-            assert_eq!(p.get(i), tagged(p.id[i] as usize), "slot {i} holds mixed fields");
+            let k = p.id[i] as usize;
+            assert_eq!(p.get(i), tagged(k), "slot {i} holds mixed fields");
+            assert_eq!(
+                p.density_rate[i],
+                tagged_rate(k),
+                "slot {i} holds another's density rate"
+            );
         }
     }
 
@@ -383,7 +437,7 @@ mod tests {
     fn permute_moves_every_field_together() {
         let mut p = Particles::<2>::new();
         for k in 0..17 {
-            p.push(tagged(k));
+            push_tagged(&mut p, k);
         }
         let order: Vec<u32> = (0..17u32).map(|k| (k * 5) % 17).collect();
         p.permute(&order, &mut PermutationScratch::default());
@@ -395,13 +449,13 @@ mod tests {
     fn swap_remove_moves_every_field_together_and_ids_are_not_reused() {
         let mut p = Particles::<2>::new();
         for k in 0..6 {
-            p.push(tagged(k));
+            push_tagged(&mut p, k);
         }
         p.swap_remove(1);
         p.swap_remove(0);
         assert_eq!(p.len(), 4);
         assert_consistent(&p);
-        let new_id = p.push(tagged(6));
+        let new_id = push_tagged(&mut p, 6);
         assert_eq!(new_id, 6);
         assert_consistent(&p);
     }

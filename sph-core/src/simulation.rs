@@ -194,8 +194,11 @@ pub struct Simulation<const D: usize> {
     rates: Vec<Rates<D>>,
     shift_sums: Vec<ShiftSums<D>>,
     renormalisation_fallbacks: usize,
-    /// Whether the continuity rates and shifting sums belong to the current
-    /// particle set (the leapfrog reuses those of the previous step's end).
+    /// Whether the particles' density rates ([`Particles::density_rate`])
+    /// are those of the last step's end, which the leapfrog's first
+    /// half-kick reuses: false before the first step, after the particles
+    /// were changed from outside a step, and after a step whose boundaries
+    /// added integrated particles ([`Self::shift_and_finish`]).
     rates_current: bool,
     /// max |du/dt| of the last momentum evaluation, for the time step.
     max_acceleration: f64,
@@ -280,7 +283,6 @@ impl<const D: usize> Simulation<D> {
             dt: self.dt,
             max_acceleration: self.max_acceleration,
             particles: self.particles.clone(),
-            rates: self.rates.clone(),
             rates_current: self.rates_current,
             boundaries: self
                 .boundaries
@@ -305,9 +307,9 @@ impl<const D: usize> Simulation<D> {
             return Err(RestoreError::Boundaries { saved, run });
         }
         let n = checkpoint.particles.len();
-        if checkpoint.rates_current && checkpoint.rates.len() != n {
+        if checkpoint.particles.density_rate.len() != n {
             return Err(RestoreError::Rates {
-                rates: checkpoint.rates.len(),
+                rates: checkpoint.particles.density_rate.len(),
                 particles: n,
             });
         }
@@ -319,7 +321,6 @@ impl<const D: usize> Simulation<D> {
         self.dt = checkpoint.dt;
         self.max_acceleration = checkpoint.max_acceleration;
         self.particles = checkpoint.particles;
-        self.rates = checkpoint.rates;
         self.rates_current = checkpoint.rates_current;
         Ok(())
     }
@@ -428,10 +429,14 @@ impl<const D: usize> Simulation<D> {
     /// (`sph-validate cfl`). It needs two
     /// neighbour passes per step, momentum at the midpoint and continuity
     /// (with the shifting sums) at the end, each lighter than a full RK4 stage;
-    /// Dρ^n is the continuity of the previous step's end.
+    /// Dρ^n is the continuity of the previous step's end, which each
+    /// particle carries ([`Particles::density_rate`]), or, where the last
+    /// step's boundaries added integrated particles (which have none), that
+    /// of an evaluation at the start of this one ([`Self::shift_and_finish`]).
     fn step_leapfrog(&mut self) -> Result<f64, StepError> {
         if !self.rates_current {
             self.evaluate(false, Terms::CONTINUITY_AND_SHIFTING)?;
+            self.keep_density_rates();
         }
         let dt = {
             let start = Instant::now();
@@ -449,6 +454,7 @@ impl<const D: usize> Simulation<D> {
         self.time += 0.5 * dt;
         self.call_after_drift()?;
         self.evaluate(false, Terms::CONTINUITY_AND_SHIFTING)?;
+        self.keep_density_rates();
         self.kick_density(0.5 * dt);
         self.apply_equation_of_state();
         self.shift_and_finish(dt)?;
@@ -513,17 +519,36 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
-    /// Shifting, then the `after_shifting` hooks. If those change the
-    /// particle count, the continuity of the next leapfrog step is re-evaluated.
+    /// Shifting, then the `after_shifting` hooks, which may add and remove
+    /// particles; the density rates move with their particles.
+    ///
+    /// Decision: the next leapfrog step evaluates the continuity of every
+    /// particle first only if these hooks added an integrated particle (a
+    /// new inflow particle, paper §3), which has no rate yet; a removal
+    /// leaves the others' rates as a step that keeps the count does.
+    /// Giving a new particle Dρ = 0 instead, or its source's rate, and
+    /// skipping that pass, let the Poiseuille channel fed by an evolved
+    /// inflow (sph-boundary's `open_poiseuille` test) lose 1.0 % and 3.2 %
+    /// of its fluid in 10 flow-through times (profile 0.95 % and 7.1 % off),
+    /// against 0.33 % with the pass: the far end of an evolved buffer, where
+    /// particles are added, is where the rates are least uniform. While the
+    /// rates were kept by slot, any change of the count cost the pass (a
+    /// removal scrambles the slots) and none else did, so a step whose
+    /// additions and removals balanced handed a new particle the rate of
+    /// whatever slot it took, and sometimes others too: 397 of the first
+    /// 3581 steps of the Re = 389 step at S/10, 26 of them with particles
+    /// already there moved to another slot; 10 of 1545 steps of the cylinder
+    /// at D/Δx = 20. In the developed cylinder flow (after 1500 steps) the
+    /// count changed in 25 of 45 steps, but particles were added in 4 only.
     fn shift_and_finish(&mut self, dt: f64) -> Result<(), StepError> {
         if self.parameters.shifting.enabled {
             let start = Instant::now();
             self.shift_particles(dt);
             self.timers.record(Phase::Shifting, start);
         }
-        let count = self.particles.len();
+        let first_new_id = self.particles.next_id();
         self.call_hooks(|b, p, ctx| b.after_shifting(p, ctx))?;
-        self.rates_current = self.particles.len() == count;
+        self.rates_current = !self.particles.any_integrated_since(first_new_id);
         Ok(())
     }
 
@@ -769,12 +794,26 @@ impl<const D: usize> Simulation<D> {
         });
     }
 
+    /// ρ += Δt Dρ with the particles' own density rates.
     fn kick_density(&mut self, dt: f64) {
+        let particles = &mut self.particles;
+        self.timers.time(Phase::Integration, || {
+            let rate = &particles.density_rate;
+            for_integrated(&mut particles.density, &particles.kind, |i, rho| {
+                *rho += rate[i] * dt
+            })
+        });
+    }
+
+    /// Hands each particle the Dρ of the evaluation just made.
+    fn keep_density_rates(&mut self) {
         let (particles, rates) = (&mut self.particles, &self.rates);
         self.timers.time(Phase::Integration, || {
-            for_integrated(&mut particles.density, &particles.kind, |i, rho| {
-                *rho += rates[i].density_rate * dt
-            })
+            particles
+                .density_rate
+                .par_iter_mut()
+                .zip(rates.par_iter())
+                .for_each(|(kept, r)| *kept = r.density_rate)
         });
     }
 

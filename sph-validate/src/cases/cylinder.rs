@@ -162,7 +162,8 @@ pub static CASE: Cylinder = Cylinder;
 /// the fluid packed before the start (the scene's `packing`; 2026-12-21):
 /// D/Δx = 12 1.013 (−14.6 %; `sph-validate run`, `force_wall_2.csv`), 15
 /// 1.180 (−0.51 %; the gate's run, whose max |ρ − ρ0|/ρ0 fell from 1.31 %
-/// at step 23 to 0.50 %); D/Δx = 20 not re-run. Unpacked, with
+/// at step 23 to 0.50 %; 1.179, −0.59 %, since each particle keeps its
+/// density rate, 2026-12-22); D/Δx = 20 not re-run. Unpacked, with
 /// the fluid starting at the background pressure (the scene's
 /// description; 2026-12-17): D/Δx = 12 1.030 (−13.1 %), 15 1.195 (+0.75 %),
 /// 20 1.244 (+4.9 %). Started at p = 0, 1 % rarefied against the

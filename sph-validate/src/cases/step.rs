@@ -325,7 +325,10 @@ pub(crate) const QUICK_SPACING: f64 = STEP / 10.0;
 /// R/4), and its tolerance was 16 %. These errors fall at about second
 /// order to S/15 (module doc; by the first measure); the finer runs still
 /// move at t = 3000 (module doc). Mass error 0.30 % at S/10 (0.46 % at
-/// S/15, 1.56 % at h1/25).
+/// S/15, 1.56 % at h1/25). Since each particle keeps its own density rate
+/// (`sph_core::simulation::Simulation::shift_and_finish`, 2026-12-22) the
+/// gate's run reads x_r/S −1.3 %, the profiles 4.1, 4.0, 4.9 and 5.0 %,
+/// the mass error 0.20 %.
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.06,
@@ -333,10 +336,25 @@ const RE100_QUICK: Settings = Settings {
     mass: 0.02,
 };
 
-/// Re = 389 at the quick level: its S/10 errors with a margin of about a
-/// fifth, x_r/S within 28 % and the profiles within 14 %; the mass error
-/// the paper level's 2 %. By the wall shear, averaged over the last half
-/// ([`REATTACHMENT_SAMPLES`]), the gate's S/10 run reads x_r/S 6.14
+/// Re = 389 at the quick level: x_r/S within 28 % and the profiles within
+/// 23 %, the largest errors of seven S/10 trajectories with a margin of
+/// about a fifth; the mass error the paper level's 2 %.
+///
+/// The profiles are of the end's instant of an unsteady flow, and round-off
+/// picks which: the case run with its Δx moved by ±1 and +2 ulp gives
+/// trajectories as far apart as different schemes do (2026-12-22). With
+/// the density rates kept by slot (before 2026-12-22, which handed a new
+/// inflow particle another particle's rate in the steps whose additions
+/// and removals balanced) the largest profile error read 11.1 % at the
+/// case's Δx, 16.8 % at +1 ulp and 15.9 % at −1 ulp; with each particle
+/// keeping its own (`Simulation::shift_and_finish`) 19.0, 15.8, 17.2 and
+/// 18.5 % at 0, +1, −1 and +2 ulp (always at x/S = 4.80 or 7.14). x_r/S
+/// read −23.3, −23.5, −20.7 % and −21.3, −24.9, −21.3, −23.8 %, the mass
+/// error 0.45, 0.97, 1.25 % and 1.19, 0.14, 0.37, 0.36 %. The profiles'
+/// tolerance was 14 %, set from the first trajectory alone, which its
+/// neighbours one ulp away already missed. What follows was measured with
+/// the rates kept by slot. By the wall shear, averaged over the last half
+/// ([`REATTACHMENT_SAMPLES`]), the gate's S/10 run read x_r/S 6.14
 /// (−23.3 %; its instants 5.95, 5.98, 6.76, 5.14, 6.58, 6.31 and 6.26 every
 /// 50 from t = 300 to its end at 600), and a run of the scene at Δx = 0.49,
 /// one ulp from the case's (as for Re = 100), 6.34 (−20.7 %; instants
@@ -362,7 +380,7 @@ const RE100_QUICK: Settings = Settings {
 /// x ∈ [0, 8S]; 0.1–0.4 % over the start), the gate's run (2026-12-17)
 /// reads x_r/S −25.9 % (instants 4.67, 6.64, 6.69, 7.08, 1.90, 8.75, 5.75)
 /// and the profiles 9.4, 10.1, 14.6 and 8.5 %, the one at x/S = 4.80 past
-/// its 14 %: another trajectory of the unsteady S/10 flow, whose profiles
+/// the 14 % of then: another trajectory of the unsteady S/10 flow, whose profiles
 /// are taken at the end's instant alone. Averaging the profiles over the
 /// seven instants of x_r/S does not cure that (measured 2026-12-21 on the
 /// gate's run with the scene's own start): 8.3, 10.6, 15.8 and 18.4 %,
@@ -389,7 +407,7 @@ const RE100_QUICK: Settings = Settings {
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
     reattachment: 0.28,
-    profile: 0.14,
+    profile: 0.23,
     mass: 0.02,
 };
 
