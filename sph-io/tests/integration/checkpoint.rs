@@ -52,6 +52,7 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     assert_eq!(scalar_bits(&a.density), scalar_bits(&b.density));
     assert_eq!(scalar_bits(&a.pressure), scalar_bits(&b.pressure));
     assert_eq!(scalar_bits(&a.mass), scalar_bits(&b.mass));
+    assert_eq!(scalar_bits(&a.density_rate), scalar_bits(&b.density_rate));
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -63,4 +64,35 @@ fn a_checkpoint_of_another_scene_is_refused() {
     other.boundaries.pop();
     let e = channel().restore(other).unwrap_err();
     assert!(e.to_string().contains("are not the run's"), "{e}");
+}
+
+/// A checkpoint of format 1 held the density rates in a list beside the
+/// particles: it is refused by its format number, not by a missing field.
+#[test]
+fn a_checkpoint_of_the_previous_format_is_refused_by_its_number() {
+    let mut sim = channel();
+    steps(&mut sim, 2);
+    let mut old = serde_json::to_value(sim.checkpoint()).unwrap();
+    old["format"] = 1.into();
+    old["particles"].as_object_mut().unwrap().remove("density_rate");
+    old["rates"] = serde_json::Value::Array(Vec::new());
+    let old: sph_core::checkpoint::Checkpoint<2> = serde_json::from_value(old).unwrap();
+    let e = channel().restore(old).unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("checkpoint format 1; this build reads format 2"),
+        "{e}"
+    );
+}
+
+#[test]
+fn a_checkpoint_whose_density_rates_do_not_match_its_particles_is_refused() {
+    let mut sim = channel();
+    steps(&mut sim, 2);
+    let mut broken = sim.checkpoint();
+    broken.particles.density_rate.pop();
+    let n = broken.particles.len();
+    let e = channel().restore(broken).unwrap_err();
+    let expected = format!("the checkpoint holds {} density rates for {n} particles", n - 1);
+    assert_eq!(e.to_string(), expected);
 }
