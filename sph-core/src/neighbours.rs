@@ -26,7 +26,7 @@
 //! particles others read ([`NeighbourList::build_where`]): at 64 pairs a
 //! particle, forming them in each of two passes costs less than writing 40
 //! bytes a pair to memory once and reading them back twice (the timings
-//! are in the README). The second pass on the same positions may skip the
+//! are in docs/PERFORMANCE.md). The second pass on the same positions may skip the
 //! cell scan and form its pairs from the 4-byte neighbour indices the first
 //! recorded ([`StreamMode`]).
 
