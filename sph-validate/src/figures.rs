@@ -153,47 +153,117 @@ pub fn line_chart(path: &Path, axes: Axes, series: &[Series]) -> Result<(), Figu
     })
 }
 
-/// A particle snapshot: one dot per particle at `positions` (x, y), coloured
-/// by `values` on the viridis scale from `range.0` to `range.1`, with a
-/// colour bar labelled `quantity`, written to `path` as PNG.
-pub fn particle_snapshot(
-    path: &Path,
-    title: &str,
-    positions: &[(f64, f64)],
-    values: &[f64],
-    quantity: &str,
-    range: (f64, f64),
-) -> Result<(), FigureError> {
-    let x_range = padded_range(positions.iter().map(|p| p.0));
-    let y_range = padded_range(positions.iter().map(|p| p.1));
-    // Keep the aspect ratio of the domain.
-    let plot_width = SIZE.0 - 170;
-    let aspect = (y_range.end - y_range.start) / (x_range.end - x_range.start);
-    let plot_height = ((plot_width as f64 * aspect) as u32 + 90).clamp(200, 1400);
+/// A particle snapshot: one dot per particle, coloured by a field on the
+/// viridis scale, with a colour bar.
+pub struct Snapshot<'a> {
+    /// The figure's title.
+    pub title: &'a str,
+    /// The particles' (x, y).
+    pub positions: &'a [(f64, f64)],
+    /// The field at each particle.
+    pub values: &'a [f64],
+    /// The field's name, the colour bar's label.
+    pub quantity: &'a str,
+    /// The values at the bottom and the top of the colour scale.
+    pub range: (f64, f64),
+    /// The particle spacing in the units of `positions`.
+    pub spacing: f64,
+}
+
+/// Writes `snapshot` to `path` as PNG.
+///
+/// Each dot is drawn with a radius of (spacing + 1 px)/√2, the distance
+/// from a lattice cell's centre to its corners (a pixel more for the
+/// rounding of the dots' centres to pixels), so that a lattice is drawn
+/// without gaps and a gap in the picture is a gap among the particles. The
+/// canvas keeps the domain's aspect ratio (a long domain makes a wide
+/// picture).
+pub fn particle_snapshot(path: &Path, snapshot: &Snapshot) -> Result<(), FigureError> {
+    let layout = SnapshotLayout::of(snapshot.positions);
+    draw_png(path, layout.canvas, |root| draw_snapshot(root, &layout, snapshot))
+}
+
+/// The ranges and canvas of a snapshot.
+struct SnapshotLayout {
+    x_range: std::ops::Range<f64>,
+    y_range: std::ops::Range<f64>,
+    /// Width of the particles' part of the canvas (the colour bar beside it).
+    plot_width: u32,
+    canvas: (u32, u32),
+}
+
+impl SnapshotLayout {
+    /// Pixels around the plotting area: caption, labels and margins.
+    const FRAME: (u32, u32) = (75, 90);
+    /// The colour bar's width.
+    const BAR: u32 = 150;
+
+    fn of(positions: &[(f64, f64)]) -> Self {
+        let x_range = padded_range(positions.iter().map(|p| p.0));
+        let y_range = padded_range(positions.iter().map(|p| p.1));
+        let aspect = (y_range.end - y_range.start) / (x_range.end - x_range.start);
+        // The plotting area is at least 110 px high and at most 1300 px
+        // high or 2200 px wide; within those bounds it keeps the aspect.
+        let mut inner_width = SIZE.0 - Self::BAR - Self::FRAME.0;
+        let mut inner_height = inner_width as f64 * aspect;
+        if inner_height < 110.0 {
+            inner_width = ((110.0 / aspect) as u32).min(2200);
+            inner_height = 110.0;
+        }
+        let inner_height = (inner_height as u32).min(1300);
+        let plot_width = inner_width + Self::FRAME.0;
+        Self {
+            x_range,
+            y_range,
+            plot_width,
+            canvas: (plot_width + Self::BAR, inner_height + Self::FRAME.1),
+        }
+    }
+}
+
+/// Draws `snapshot` on `root` (see [`particle_snapshot`]).
+fn draw_snapshot<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    layout: &SnapshotLayout,
+    snapshot: &Snapshot,
+) -> Result<(), FigureError>
+where
+    DB::ErrorType: 'static,
+{
+    let Snapshot {
+        title,
+        positions,
+        values,
+        quantity,
+        range,
+        spacing,
+    } = *snapshot;
     let (lo, hi) = (range.0, range.1.max(range.0 + 1e-12));
-    let draw = |root: &DrawingArea<BitMapBackend, Shift>| -> Result<(), FigureError> {
-        let (plot, bar) = root.split_horizontally(plot_width + 20);
-        let mut chart = ChartBuilder::on(&plot)
-            .caption(title, ("sans-serif", 22))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(x_range.clone(), y_range.clone())?;
-        chart
-            .configure_mesh()
-            .label_style(("sans-serif", 14))
-            .disable_mesh()
-            .draw()?;
-        let dot = (plot_width as f64 / positions.len().max(1) as f64 * 40.0)
-            .sqrt()
-            .clamp(1.0, 4.0) as i32;
-        chart.draw_series(positions.iter().zip(values).map(|(&p, &v)| {
-            let c = ViridisRGB::get_color_normalized(v.clamp(lo, hi), lo, hi);
-            Circle::new(p, dot, c.filled())
-        }))?;
-        colour_bar(&bar, quantity, lo, hi)
-    };
-    draw_png(path, (SIZE.0, plot_height), draw)
+    let (plot, bar) = root.split_horizontally(layout.plot_width);
+    let mut chart = ChartBuilder::on(&plot)
+        .caption(title, ("sans-serif", 22))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .build_cartesian_2d(layout.x_range.clone(), layout.y_range.clone())?;
+    chart
+        .configure_mesh()
+        .label_style(("sans-serif", 14))
+        .disable_mesh()
+        .draw()?;
+    let (width, height) = chart.plotting_area().dim_in_pixel();
+    let pixels_per_unit = (width as f64 / (layout.x_range.end - layout.x_range.start))
+        .max(height as f64 / (layout.y_range.end - layout.y_range.start));
+    // The dots' centres are rounded to whole pixels: a cell can be a pixel
+    // wider than the spacing.
+    let dot = ((spacing * pixels_per_unit + 1.0) / std::f64::consts::SQRT_2)
+        .ceil()
+        .clamp(1.0, 12.0) as i32;
+    chart.draw_series(positions.iter().zip(values).map(|(&p, &v)| {
+        let c = ViridisRGB::get_color_normalized(v.clamp(lo, hi), lo, hi);
+        Circle::new(p, dot, c.filled())
+    }))?;
+    colour_bar(&bar, quantity, lo, hi)
 }
 
 /// A snapshot of the particles that carry the flow (fluid and buffers)
@@ -220,7 +290,21 @@ pub fn flow_snapshot(
         .map(|&i| (p.position[i].x / length, p.position[i].y / length))
         .collect();
     let magnitude: Vec<_> = shown.iter().map(|&i| p.velocity[i].norm() / speed).collect();
-    particle_snapshot(path, title, &positions, &magnitude, "|u|/U", (0.0, top))
+    // The spacing of the particles' median volume m/ρ (2D: V = Δx²).
+    let mut volumes: Vec<_> = shown.iter().map(|&i| p.mass[i] / p.density[i]).collect();
+    volumes.sort_unstable_by(f64::total_cmp);
+    let spacing = volumes.get(volumes.len() / 2).map_or(0.0, |v| v.sqrt() / length);
+    particle_snapshot(
+        path,
+        &Snapshot {
+            title,
+            positions: &positions,
+            values: &magnitude,
+            quantity: "|u|/U",
+            range: (0.0, top),
+            spacing,
+        },
+    )
 }
 
 /// Draws with `draw` on a fresh canvas of `size` and writes the PNG
@@ -250,12 +334,15 @@ fn draw_png(
 }
 
 /// A vertical colour bar from `lo` (bottom) to `hi` (top) with five ticks.
-fn colour_bar(
-    area: &DrawingArea<BitMapBackend, Shift>,
+fn colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
     quantity: &str,
     lo: f64,
     hi: f64,
-) -> Result<(), FigureError> {
+) -> Result<(), FigureError>
+where
+    DB::ErrorType: 'static,
+{
     let mut chart = ChartBuilder::on(area)
         .margin_top(45)
         .margin_bottom(45)
@@ -314,12 +401,98 @@ mod tests {
         .unwrap();
         assert!(is_png(&chart));
         let snapshot = dir.join("snapshot.png");
-        let positions: Vec<_> = (0..400).map(|k| ((k % 40) as f64, (k / 40) as f64)).collect();
+        let positions = lattice(40, 10);
         let values: Vec<_> = positions.iter().map(|p| p.0 / 40.0).collect();
-        particle_snapshot(&snapshot, "lattice", &positions, &values, "|u| (m/s)", (0.0, 1.0)).unwrap();
+        let lattice_snapshot = Snapshot {
+            title: "lattice",
+            positions: &positions,
+            values: &values,
+            quantity: "|u| (m/s)",
+            range: (0.0, 1.0),
+            spacing: 1.0,
+        };
+        particle_snapshot(&snapshot, &lattice_snapshot).unwrap();
         assert!(is_png(&snapshot));
         let leftovers = std::fs::read_dir(&dir).unwrap().count();
         assert_eq!(leftovers, 2, "no partial file is left behind");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// An nx × ny lattice of unit spacing.
+    fn lattice(nx: usize, ny: usize) -> Vec<(f64, f64)> {
+        (0..nx * ny).map(|k| ((k % nx) as f64, (k / nx) as f64)).collect()
+    }
+
+    /// The snapshot of `positions`, all of one value, drawn into memory:
+    /// the canvas, its size, and the particles' colour.
+    fn snapshot_pixels(positions: &[(f64, f64)]) -> (Vec<u8>, (u32, u32), RGBColor) {
+        register_font();
+        let layout = SnapshotLayout::of(positions);
+        let (w, h) = layout.canvas;
+        let mut buffer = vec![0u8; (w * h * 3) as usize];
+        {
+            let root = BitMapBackend::with_buffer(&mut buffer, layout.canvas).into_drawing_area();
+            root.fill(&WHITE).unwrap();
+            let values = vec![0.5; positions.len()];
+            let snapshot = Snapshot {
+                title: "",
+                positions,
+                values: &values,
+                quantity: "",
+                range: (0.0, 1.0),
+                spacing: 1.0,
+            };
+            draw_snapshot(&root, &layout, &snapshot).unwrap();
+            root.present().unwrap();
+        }
+        let colour = ViridisRGB::get_color_normalized(0.5, 0.0, 1.0);
+        (buffer, (layout.plot_width, h), colour)
+    }
+
+    #[test]
+    fn a_lattice_is_drawn_without_gaps_between_its_dots() {
+        // A wide lattice (the steps' shape) and a square one.
+        for (nx, ny) in [(280, 20), (40, 40)] {
+            let (pixels, (plot_width, height), colour) = snapshot_pixels(&lattice(nx, ny));
+            let stride = pixels.len() / height as usize;
+            let is_dot = |x: u32, y: u32| {
+                let at = y as usize * stride + 3 * x as usize;
+                pixels[at..at + 3] == [colour.0, colour.1, colour.2]
+            };
+            let dots: Vec<_> = (0..height)
+                .flat_map(|y| (0..plot_width).map(move |x| (x, y)))
+                .filter(|&(x, y)| is_dot(x, y))
+                .collect();
+            let (x0, x1) = dots
+                .iter()
+                .fold((u32::MAX, 0), |(a, b), p| (a.min(p.0), b.max(p.0)));
+            let (y0, y1) = dots
+                .iter()
+                .fold((u32::MAX, 0), |(a, b), p| (a.min(p.1), b.max(p.1)));
+            // Inside the lattice, a dot's radius in from its drawn edge, every
+            // pixel is a particle's.
+            let margin = (x1 - x0) / nx as u32 + 1;
+            let gaps = (y0 + margin..y1 - margin)
+                .flat_map(|y| (x0 + margin..x1 - margin).map(move |x| (x, y)))
+                .filter(|&(x, y)| !is_dot(x, y))
+                .count();
+            assert_eq!(gaps, 0, "{nx} × {ny}: {gaps} background pixels among the dots");
+        }
+    }
+
+    #[test]
+    fn a_long_domain_keeps_its_aspect_ratio() {
+        let layout = SnapshotLayout::of(&lattice(280, 20));
+        let inner = (
+            layout.plot_width - SnapshotLayout::FRAME.0,
+            layout.canvas.1 - SnapshotLayout::FRAME.1,
+        );
+        let drawn = inner.1 as f64 / inner.0 as f64;
+        let domain =
+            (layout.y_range.end - layout.y_range.start) / (layout.x_range.end - layout.x_range.start);
+        assert!(
+            (drawn / domain - 1.0).abs() < 0.02,
+            "drawn {drawn}, domain {domain}"
+        );
     }
 }
