@@ -556,18 +556,36 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         f: impl Fn(&mut dyn Boundary<D>, &mut Particles<D>, &HookContext<D>) -> HookResult,
     ) -> Result<(), StepError> {
-        let ctx = HookContext {
-            time: self.time,
-            step: self.step,
-            parameters: &self.parameters,
-            eos: self.eos,
-            periodicity: &self.periodicity,
-            dt: self.dt,
-            terms: Terms::NONE,
-        };
-        let (boundaries, particles, timers) = (&mut self.boundaries, &mut self.particles, &mut self.timers);
+        let HookParts {
+            ctx,
+            boundaries,
+            particles,
+            timers,
+            ..
+        } = self.hook_parts(Terms::NONE);
         for_each_timed(boundaries, timers, |b| f(b, particles, &ctx))
             .map_err(StepError::in_boundary(ctx.step))
+    }
+
+    /// The context of a hook at the state now, with `terms`, and the parts of
+    /// the run that the hooks may change or read.
+    fn hook_parts(&mut self, terms: Terms) -> HookParts<'_, D> {
+        HookParts {
+            ctx: HookContext {
+                time: self.time,
+                step: self.step,
+                parameters: &self.parameters,
+                eos: self.eos,
+                periodicity: &self.periodicity,
+                dt: self.dt,
+                terms,
+            },
+            boundaries: &mut self.boundaries,
+            particles: &mut self.particles,
+            neighbours: &self.neighbours,
+            rates: &mut self.rates,
+            timers: &mut self.timers,
+        }
     }
 
     /// One rate evaluation of `terms` at the current state (module doc).
@@ -593,30 +611,52 @@ impl<const D: usize> Simulation<D> {
         self.call_hooks_keeping_count("before_neighbours", |b, p, ctx| b.before_neighbours(p, ctx))?;
         self.build_neighbours(&kernel, sort, streamed)?;
         self.reset_boundary_fields();
-        let ctx = HookContext {
-            time: self.time,
-            step: self.step,
-            parameters: &self.parameters,
-            eos: self.eos,
-            periodicity: &self.periodicity,
-            dt: self.dt,
-            terms,
-        };
-        let (boundaries, particles, neighbours, timers) = (
-            &mut self.boundaries,
-            &mut self.particles,
-            &self.neighbours,
-            &mut self.timers,
-        );
+        let HookParts {
+            ctx,
+            boundaries,
+            particles,
+            neighbours,
+            timers,
+            ..
+        } = self.hook_parts(terms);
         for_each_timed(boundaries, timers, |b| {
             b.before_rates(particles, neighbours, &ctx)
         })
         .map_err(StepError::in_boundary(ctx.step))?;
-        let terms = Terms {
+        // The hooks see the terms asked for; the passes skip the shifting
+        // sums where shifting is off.
+        let computed = Terms {
             shifting: terms.shifting && self.parameters.shifting.enabled,
             ..terms
         };
         self.particles.volumes_into(&mut self.volume);
+        self.renormalisation_pass(&kernel, computed, streamed);
+        self.rates_pass(&kernel, computed, streamed);
+        let HookParts {
+            ctx,
+            boundaries,
+            particles,
+            rates,
+            timers,
+            ..
+        } = self.hook_parts(terms);
+        for_each_timed(boundaries, timers, |b| b.after_rates(particles, rates, &ctx))
+            .map_err(StepError::in_boundary(ctx.step))?;
+        if computed.momentum {
+            self.max_acceleration = self
+                .rates
+                .par_iter()
+                .map(|r| r.acceleration.norm())
+                .reduce(|| 0.0, f64::max);
+        }
+        Ok(())
+    }
+
+    /// L_i and ⟨∇ρ⟩ᴸ_i of every integrated particle, where `terms` need
+    /// them, and the free-surface classes; when the passes are `streamed`
+    /// the pairs are formed from the cell grid and their neighbours recorded
+    /// for [`Self::rates_pass`].
+    fn renormalisation_pass<K: Kernel>(&mut self, kernel: &ScaledKernel<K, D>, terms: Terms, streamed: bool) {
         let (particles, volume, grid, min_determinant) = (
             &self.particles,
             &self.volume,
@@ -630,7 +670,7 @@ impl<const D: usize> Simulation<D> {
             self.renormalisation_fallbacks = if streamed {
                 let pairs = FormedPairs {
                     grid,
-                    kernel: &kernel,
+                    kernel,
                     stream: &mut self.stream,
                     mode: StreamMode::ScanAndRecord,
                 };
@@ -656,12 +696,18 @@ impl<const D: usize> Simulation<D> {
                 None => self.surface.clear(),
             }
         });
+    }
+
+    /// The rates of `terms` (and the shifting sums) of every integrated
+    /// particle; when the passes are `streamed`, the pairs are replayed from
+    /// the renormalization's record on the same positions, or formed from
+    /// the cell grid where there was none.
+    fn rates_pass<K: Kernel>(&mut self, kernel: &ScaledKernel<K, D>, terms: Terms, streamed: bool) {
         let constants = self.rate_constants();
+        let (particles, volume, grid) = (&self.particles, &self.volume, &self.grid);
         self.timers.time(Phase::Rates, || {
             let (renormalised, rates, shift) = (&self.renormalised, &mut self.rates, &mut self.shift_sums);
             if streamed {
-                // The renormalization's pass, on these positions, recorded
-                // its neighbours.
                 let mode = if terms.need_renormalisation() {
                     StreamMode::Replay
                 } else {
@@ -669,7 +715,7 @@ impl<const D: usize> Simulation<D> {
                 };
                 let pairs = FormedPairs {
                     grid,
-                    kernel: &kernel,
+                    kernel,
                     stream: &mut self.stream,
                     mode,
                 };
@@ -697,22 +743,6 @@ impl<const D: usize> Simulation<D> {
                 );
             }
         });
-        let (boundaries, particles, rates, timers) = (
-            &mut self.boundaries,
-            &self.particles,
-            &mut self.rates,
-            &mut self.timers,
-        );
-        for_each_timed(boundaries, timers, |b| b.after_rates(particles, rates, &ctx))
-            .map_err(StepError::in_boundary(ctx.step))?;
-        if terms.momentum {
-            self.max_acceleration = self
-                .rates
-                .par_iter()
-                .map(|r| r.acceleration.norm())
-                .reduce(|| 0.0, f64::max);
-        }
-        Ok(())
     }
 
     /// The cell grid (particles sorted by cell if `sort`) and the pair list:
@@ -1038,6 +1068,17 @@ impl<const D: usize> Simulation<D> {
 /// Applies `update(i, value)` to the values of integrated particles, in parallel.
 /// Calls `hook` on every boundary in order, each call timed into the
 /// boundary's own phase; stops at the first error.
+/// A hook's context and the parts of a [`Simulation`] a hook reaches, borrowed
+/// apart so that a hook can change some while reading others.
+struct HookParts<'a, const D: usize> {
+    ctx: HookContext<'a, D>,
+    boundaries: &'a mut [Box<dyn Boundary<D>>],
+    particles: &'a mut Particles<D>,
+    neighbours: &'a NeighbourList<D>,
+    rates: &'a mut Vec<Rates<D>>,
+    timers: &'a mut PhaseTimers,
+}
+
 fn for_each_timed<const D: usize>(
     boundaries: &mut [Box<dyn Boundary<D>>],
     timers: &mut PhaseTimers,
