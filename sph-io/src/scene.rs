@@ -511,6 +511,136 @@ pub struct OpenBoundarySpec {
     pub hold_flux: bool,
 }
 
+impl OpenBoundarySpec {
+    /// Refuses a zero normal, a buffer narrower than the kernel `support`, a
+    /// mode given to the quantity it does not set, the combinations that
+    /// cannot hold together, and a level's bad parameters (`free_surface`:
+    /// the scene has one); `k` is the boundary's index in the scene's list,
+    /// for the field's name.
+    fn validate(&self, k: usize, support: f64, free_surface: bool) -> Result<(), SceneError> {
+        self.validate_extent(k, support)?;
+        self.validate_modes(k, free_surface)?;
+        self.validate_levels(k, free_surface)
+    }
+
+    /// The normal, the width against the kernel `support` and the half-width.
+    fn validate_extent(&self, k: usize, support: f64) -> Result<(), SceneError> {
+        let at = |f: &str| format!("open_boundaries[{k}].{f}");
+        if !positive(self.normal[0].hypot(self.normal[1])) {
+            return Err(refuse(at("normal"), self.normal, "must be a non-zero vector"));
+        }
+        if let Some(width) = self.width {
+            if width < support * (1.0 - 1e-12) {
+                return Err(refuse(
+                    at("width"),
+                    width,
+                    format!(
+                        "narrower than the kernel support R = κh = {support:e} m; a buffer must be at least R wide"
+                    ),
+                ));
+            }
+        }
+        if let Some(h) = self.half_width {
+            if !positive(h) {
+                return Err(refuse(at("half_width"), h, "must be positive"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Each mode on a quantity it sets, and the modes that hold together.
+    fn validate_modes(&self, k: usize, free_surface: bool) -> Result<(), SceneError> {
+        let at = |f: &str| format!("open_boundaries[{k}].{f}");
+        if matches!(
+            self.velocity,
+            Mode::NonReflecting(_) | Mode::NonReflectingSurface(_)
+        ) {
+            return Err(refuse(
+                at("velocity"),
+                "non_reflecting",
+                "non_reflecting and non_reflecting_surface set the pressure only; the velocity is \
+                 evolved, prescribed, at_start, frozen or developed",
+            ));
+        }
+        if matches!(self.pressure, Mode::Developed) {
+            return Err(refuse(
+                at("pressure"),
+                "developed",
+                "developed sets the velocity only; the pressure is evolved, prescribed, at_start, \
+                 frozen, non_reflecting or non_reflecting_surface",
+            ));
+        }
+        if self.guided && self.velocity.is_held() {
+            return Err(refuse(
+                at("guided"),
+                true,
+                "guides an evolved velocity (evolved or at_start); a prescribed, frozen or developed one \
+                 is held",
+            ));
+        }
+        if self.hold_flux && self.velocity.is_held() {
+            return Err(refuse(
+                at("hold_flux"),
+                true,
+                "holds the flux of an evolved velocity (evolved or at_start); a prescribed, frozen or \
+                 developed one sets its own",
+            ));
+        }
+        if self.hold_flux
+            && matches!(
+                self.pressure,
+                Mode::NonReflecting(_) | Mode::NonReflectingSurface(_)
+            )
+        {
+            return Err(refuse(
+                at("hold_flux"),
+                true,
+                "not with a non-reflecting level: a held flux reflects the waves the level lets out; \
+                 the pressure is evolved, prescribed, at_start or frozen",
+            ));
+        }
+        if self.guided && free_surface {
+            return Err(refuse(
+                at("guided"),
+                true,
+                "not under a free surface: its particles must rise and fall with the level",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The parameters of a non-reflecting level.
+    fn validate_levels(&self, k: usize, free_surface: bool) -> Result<(), SceneError> {
+        let at = |f: &str| format!("open_boundaries[{k}].{f}");
+        if let Mode::NonReflecting(c) = self.pressure {
+            if !positive(c.relaxation_time) || !c.pressure.is_finite() {
+                return Err(refuse(
+                    at("pressure.non_reflecting"),
+                    c,
+                    "relaxation_time must be finite and > 0, pressure finite",
+                ));
+            }
+        }
+        if let Mode::NonReflectingSurface(c) = self.pressure {
+            if !free_surface {
+                return Err(refuse(
+                    at("pressure"),
+                    "non_reflecting_surface",
+                    "a free-surface level needs parameters.free_surface; without one use non_reflecting",
+                ));
+            }
+            if !positive(c.relaxation_time) || !positive(c.depth) || !c.surface.is_finite() {
+                return Err(refuse(
+                    at("pressure.non_reflecting_surface"),
+                    c,
+                    "relaxation_time and depth must be finite and > 0, surface finite",
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Initial particle packing (`Simulation::pack_fluid`): the fluid at rest
 /// is shifted by Eq. 6–8 `iterations` times before the first step, walls
 /// and buffers held, and every region's initial state is then imposed at
@@ -710,6 +840,23 @@ impl Scene {
         if self.fluid.is_empty() {
             return Err(refuse("fluid", "[]", "a scene needs at least one fluid region"));
         }
+        self.validate_run_and_output()?;
+        self.validate_packing()?;
+        for (k, region) in self.fluid.iter().enumerate() {
+            region.velocity.validate(&format!("fluid[{k}].velocity"))?;
+        }
+        self.validate_fills()?;
+        let support = self.parameters.support_radius();
+        let free_surface = self.parameters.free_surface.is_some();
+        for (k, b) in self.open_boundaries.iter().enumerate() {
+            b.validate(k, support, free_surface)?;
+        }
+        Ok(())
+    }
+
+    /// Refuses a non-positive end time or output interval, and a profile of
+    /// fewer than two points.
+    fn validate_run_and_output(&self) -> Result<(), SceneError> {
         if !positive(self.run.end_time) {
             return Err(refuse(
                 "run.end_time",
@@ -725,6 +872,23 @@ impl Scene {
                 return Err(refuse(field, dt, "must be positive"));
             }
         }
+        if self.output.snapshot_every_steps == Some(0) {
+            return Err(refuse("output.snapshot_every_steps", 0, "must be at least 1"));
+        }
+        for (k, profile) in self.output.profiles.iter().enumerate() {
+            if profile.points < 2 {
+                return Err(refuse(
+                    format!("output.profiles[{k}].points"),
+                    profile.points,
+                    "a profile needs at least 2 points",
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Refuses a packing of no or too many iterations, or without shifting.
+    fn validate_packing(&self) -> Result<(), SceneError> {
         if let Some(packing) = self.packing {
             if !(1..=MAX_PACKING_ITERATIONS).contains(&packing.iterations) {
                 return Err(refuse(
@@ -739,117 +903,6 @@ impl Scene {
                     packing,
                     "packs the fluid by shifting: needs parameters.shifting.enabled",
                 ));
-            }
-        }
-        if self.output.snapshot_every_steps == Some(0) {
-            return Err(refuse("output.snapshot_every_steps", 0, "must be at least 1"));
-        }
-        for (k, profile) in self.output.profiles.iter().enumerate() {
-            if profile.points < 2 {
-                return Err(refuse(
-                    format!("output.profiles[{k}].points"),
-                    profile.points,
-                    "a profile needs at least 2 points",
-                ));
-            }
-        }
-        for (k, region) in self.fluid.iter().enumerate() {
-            region.velocity.validate(&format!("fluid[{k}].velocity"))?;
-        }
-        self.validate_fills()?;
-        let support = self.parameters.support_radius();
-        for (k, b) in self.open_boundaries.iter().enumerate() {
-            let at = |f: &str| format!("open_boundaries[{k}].{f}");
-            if !positive(b.normal[0].hypot(b.normal[1])) {
-                return Err(refuse(at("normal"), b.normal, "must be a non-zero vector"));
-            }
-            if let Some(width) = b.width {
-                if width < support * (1.0 - 1e-12) {
-                    return Err(refuse(
-                        at("width"),
-                        width,
-                        format!(
-                            "narrower than the kernel support R = κh = {support:e} m; a buffer must be at least R wide"
-                        ),
-                    ));
-                }
-            }
-            if let Some(h) = b.half_width {
-                if !positive(h) {
-                    return Err(refuse(at("half_width"), h, "must be positive"));
-                }
-            }
-            if matches!(b.velocity, Mode::NonReflecting(_) | Mode::NonReflectingSurface(_)) {
-                return Err(refuse(
-                    at("velocity"),
-                    "non_reflecting",
-                    "non_reflecting and non_reflecting_surface set the pressure only; the velocity is \
-                     evolved, prescribed, at_start, frozen or developed",
-                ));
-            }
-            if matches!(b.pressure, Mode::Developed) {
-                return Err(refuse(
-                    at("pressure"),
-                    "developed",
-                    "developed sets the velocity only; the pressure is evolved, prescribed, at_start, \
-                     frozen, non_reflecting or non_reflecting_surface",
-                ));
-            }
-            if b.guided && b.velocity.is_held() {
-                return Err(refuse(
-                    at("guided"),
-                    true,
-                    "guides an evolved velocity (evolved or at_start); a prescribed, frozen or developed one \
-                     is held",
-                ));
-            }
-            if b.hold_flux && b.velocity.is_held() {
-                return Err(refuse(
-                    at("hold_flux"),
-                    true,
-                    "holds the flux of an evolved velocity (evolved or at_start); a prescribed, frozen or \
-                     developed one sets its own",
-                ));
-            }
-            if b.hold_flux && matches!(b.pressure, Mode::NonReflecting(_) | Mode::NonReflectingSurface(_)) {
-                return Err(refuse(
-                    at("hold_flux"),
-                    true,
-                    "not with a non-reflecting level: a held flux reflects the waves the level lets out; \
-                     the pressure is evolved, prescribed, at_start or frozen",
-                ));
-            }
-            if b.guided && self.parameters.free_surface.is_some() {
-                return Err(refuse(
-                    at("guided"),
-                    true,
-                    "not under a free surface: its particles must rise and fall with the level",
-                ));
-            }
-            if let Mode::NonReflecting(c) = b.pressure {
-                if !positive(c.relaxation_time) || !c.pressure.is_finite() {
-                    return Err(refuse(
-                        at("pressure.non_reflecting"),
-                        c,
-                        "relaxation_time must be finite and > 0, pressure finite",
-                    ));
-                }
-            }
-            if let Mode::NonReflectingSurface(c) = b.pressure {
-                if self.parameters.free_surface.is_none() {
-                    return Err(refuse(
-                        at("pressure"),
-                        "non_reflecting_surface",
-                        "a free-surface level needs parameters.free_surface; without one use non_reflecting",
-                    ));
-                }
-                if !positive(c.relaxation_time) || !positive(c.depth) || !c.surface.is_finite() {
-                    return Err(refuse(
-                        at("pressure.non_reflecting_surface"),
-                        c,
-                        "relaxation_time and depth must be finite and > 0, surface finite",
-                    ));
-                }
             }
         }
         Ok(())
