@@ -89,6 +89,12 @@ impl Terms {
         momentum: true,
         ..Terms::NONE
     };
+    /// Continuity alone (the leapfrog's start of a step that follows an
+    /// addition: the new particles' density rates).
+    pub const CONTINUITY: Terms = Terms {
+        continuity: true,
+        ..Terms::NONE
+    };
     /// Continuity and the shifting sums (the leapfrog's end of step).
     pub const CONTINUITY_AND_SHIFTING: Terms = Terms {
         continuity: true,

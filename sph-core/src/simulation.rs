@@ -432,10 +432,12 @@ impl<const D: usize> Simulation<D> {
     /// Dρ^n is the continuity of the previous step's end, which each
     /// particle carries ([`Particles::density_rate`]), or, where the last
     /// step's boundaries added integrated particles (which have none), that
-    /// of an evaluation at the start of this one ([`Self::shift_and_finish`]).
+    /// of a continuity evaluation at the start of this one
+    /// ([`Self::shift_and_finish`]), without the shifting sums, which the
+    /// evaluation at the end takes afresh.
     fn step_leapfrog(&mut self) -> Result<f64, StepError> {
         if !self.rates_current {
-            self.evaluate(false, Terms::CONTINUITY_AND_SHIFTING)?;
+            self.evaluate(false, Terms::CONTINUITY)?;
             self.keep_density_rates();
         }
         let dt = {
