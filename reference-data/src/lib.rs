@@ -227,6 +227,12 @@ pub struct CylinderStatistics {
     /// Viscous part of the mean C_D.
     #[serde(rename = "CD_viscous_mean")]
     pub drag_viscous_mean: f64,
+    /// t U/D where the statistics' window of 20 periods starts.
+    #[serde(rename = "window_start")]
+    pub window_start: f64,
+    /// t U/D where it ends.
+    #[serde(rename = "window_end")]
+    pub window_end: f64,
 }
 
 /// The grid solution's statistics on `mesh`.

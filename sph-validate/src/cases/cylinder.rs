@@ -29,6 +29,21 @@
 //! periods in t U/D ∈ [30.7, 54.1] (crossings 30.7, 35.6, 38.3, 40.0, 44.8,
 //! 49.3, 54.1); its fluid count 30 410 → 30 439.
 //!
+//! The paper level (D/Δx = 40 to t U/D = 60, 32 001 steps of 203 629
+//! particles, 10 340 s on 2 threads, 2026-12-22; run in two parts from its
+//! checkpoint) sheds from t U/D ≈ 25 without a trigger. Over its five whole
+//! periods t U/D ∈ [34.9, 58.6]: mean C_D 1.4931 (+0.02 % against the
+//! grid's 1.4929), C_L amplitude 0.766 by its fundamental (−3.4 %; (max −
+//! min)/2 of the smoothed C_L 0.959, +20.8 %, is the pressure noise on the
+//! peaks: `metrics::fundamental_amplitude`), St 0.2115 (+1.2 %); the paper's
+//! own 1.46 and ±0.73. The shedding still grows through the window's first
+//! two periods: period by period the fundamental is 0.630, 0.753, 0.800,
+//! 0.816, 0.833 and the mean C_D 1.448, 1.485, 1.505, 1.514, 1.513, so the
+//! last three read +1 to +5 % and +0.8 to +1.4 %. Healthy throughout: max
+//! |ρ − ρ0|/ρ0 0.49 % (step 533, beside the cylinder), no particle in a
+//! solid, the mass balance closed to 1.5e-13; fluid 190 696 → 191 073
+//! particles (+0.20 %).
+//!
 //! The fluid
 //! takes the inflow's ramp as a start acceleration (`StartAcceleration`);
 //! without it the ramp rang the channel's plane acoustic mode (C_D between
@@ -310,7 +325,7 @@ fn shedding_checks(s: &metrics::Shedding, tolerances: [f64; 3]) -> Vec<Check> {
         "tU/D ∈ [{:.1}, {:.1}], {} periods",
         s.window.0, s.window.1, s.periods
     );
-    let metrics = ["mean C_D", "C_L amplitude", "St"];
+    let metrics = ["mean C_D", "C_L amplitude (its fundamental's)", "St"];
     let mut checks: Vec<Check> = relative_shedding_errors(s)
         .iter()
         .zip(metrics)
@@ -328,10 +343,16 @@ fn shedding_checks(s: &metrics::Shedding, tolerances: [f64; 3]) -> Vec<Check> {
     checks.extend([
         Check::reported("mean C_D", s.drag_mean, quoted::PAPER_CYLINDER_DRAG, "the paper"),
         Check::reported(
-            "C_L amplitude",
-            s.lift_amplitude,
+            "C_L amplitude (its fundamental's)",
+            s.lift_fundamental,
             quoted::PAPER_CYLINDER_LIFT_AMPLITUDE,
             "the paper",
+        ),
+        Check::reported(
+            "C_L amplitude, (max − min)/2 of C_L smoothed over 0.25 D/U",
+            s.lift_amplitude,
+            cylinder_statistics(CylinderMesh::M2).lift_amplitude,
+            GRID,
         ),
         Check::reported(
             "St",
@@ -421,7 +442,7 @@ fn relative_shedding_errors(s: &metrics::Shedding) -> [f64; 3] {
     let reference = cylinder_statistics(CylinderMesh::M2);
     [
         s.drag_mean / reference.drag_mean - 1.0,
-        s.lift_amplitude / reference.lift_amplitude - 1.0,
+        s.lift_fundamental / reference.lift_amplitude - 1.0,
         s.frequency / reference.strouhal - 1.0,
     ]
 }
@@ -493,7 +514,9 @@ mod tests {
         let grid = cylinder_statistics(CylinderMesh::M2);
         let at = |drag: f64, lift: f64, st: f64| metrics::Shedding {
             drag_mean: drag * grid.drag_mean,
-            lift_amplitude: lift * grid.lift_amplitude,
+            // (max − min)/2 reads the noise as well; the fundamental is compared.
+            lift_amplitude: 2.0 * lift * grid.lift_amplitude,
+            lift_fundamental: lift * grid.lift_amplitude,
             frequency: st * grid.strouhal,
             periods: 4,
             window: (30.0, 50.0),
