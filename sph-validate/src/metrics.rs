@@ -174,42 +174,26 @@ pub fn shedding(
 /// comparison with the grid takes the fit, and (max − min)/2 is reported.
 /// (The choice was made after that run had failed the 10 % on (max −
 /// min)/2; the grid's own history is what justifies it.)
-/// Solved by the 3 × 3 normal equations (Cramer's rule); zero where they
-/// are singular (fewer than three distinct phases).
+/// Solved by the 3 × 3 normal equations (`sph_core::math::inverse`); zero
+/// where they are singular (fewer than three distinct phases).
 pub fn fundamental_amplitude(times: &[f64], values: &[f64], frequency: f64) -> f64 {
+    use sph_core::math::{inverse, Matrix, Vector};
     let omega = 2.0 * std::f64::consts::PI * frequency;
-    let mut normal = [[0.0; 3]; 3];
-    let mut rhs = [0.0; 3];
+    let mut normal = Matrix::<3>::zeros();
+    let mut rhs = Vector::<3>::zeros();
     for (&t, &v) in times.iter().zip(values) {
-        let basis = [1.0, (omega * t).cos(), (omega * t).sin()];
-        for r in 0..3 {
-            rhs[r] += basis[r] * v;
-            for c in 0..3 {
-                normal[r][c] += basis[r] * basis[c];
-            }
-        }
+        let basis = Vector::<3>::new(1.0, (omega * t).cos(), (omega * t).sin());
+        normal += basis * basis.transpose();
+        rhs += basis * v;
     }
-    let det = |m: &[[f64; 3]; 3]| {
-        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
-    };
-    let d = det(&normal);
-    if d.abs()
-        < 1e-12
-            * (normal[0][0] * normal[1][1] * normal[2][2])
-                .abs()
-                .max(f64::MIN_POSITIVE)
-    {
-        return 0.0;
-    }
-    let coefficient = |k: usize| {
-        let mut m = normal;
-        for r in 0..3 {
-            m[r][k] = rhs[r];
+    let scale = normal.diagonal().product().abs();
+    match inverse(&normal, 1e-12 * scale) {
+        Some(inv) => {
+            let fit = inv * rhs;
+            fit[1].hypot(fit[2])
         }
-        det(&m) / d
-    };
-    coefficient(1).hypot(coefficient(2))
+        None => 0.0,
+    }
 }
 
 /// The shear rate ∂u/∂y at a no-slip wall at y = 0, from the
