@@ -455,7 +455,9 @@ fn largest_shedding_error(s: &metrics::Shedding) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// C_D(t), C_L(t) against the grid history, and a snapshot coloured by |u|.
+/// C_D(t), C_L(t) against the grid history, each also as the running mean
+/// the shedding's checks read (its pressure noise, at St 2–6, hides the
+/// raw series' shape), and a snapshot coloured by |u|.
 fn figures(
     out: &Path,
     sim: &Simulation<2>,
@@ -488,6 +490,13 @@ fn figures(
                 Series::line(
                     "this solver",
                     t.iter().copied().zip(values.iter().copied()).collect(),
+                ),
+                Series::line(
+                    &format!("this solver, running mean over {SMOOTHING} D/U"),
+                    t.iter()
+                        .copied()
+                        .zip(metrics::running_mean(t, values, SMOOTHING))
+                        .collect(),
                 ),
                 Series::line("OpenFOAM M2 (spin-triggered onset)", grid),
             ],
