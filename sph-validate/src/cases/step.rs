@@ -33,6 +33,7 @@
 //! | 389 | S/10 | 5.96 (−25.5 %) | 6.9, 9.7, 11.9, 17.8 % | +0.3 % | 0.02 % | 238 s |
 //! | 389 | S/15 | 6.39 (−20.1 %) | 5.3, 7.5, 7.7, 14.3 % | −1.2 % | 0.88 % | 1131 s |
 //! | 389 | S/10, the inflow's taken-in fluid on its nearest track (below) | 5.81 (−27.4 %) | 7.9, 8.6, 11.5, 9.5 % | −2.2 % | 0.39 % | 210 s, 2 threads |
+//! | 389 | h1/32 (paper), x_r/S by the wall shear, mean of the last half | 6.76 (−15.5 %) | 2.6, 3.6, 5.9, 12.5 % | −1.4 % | 1.57 % | 5569 s, 2 threads |
 //!
 //! The x_r/S of this table and of the paragraphs below are the case's
 //! first measure, the sign change of u one Δx above the wall at the run's
@@ -74,151 +75,51 @@
 //! (x_r/S 2.30–2.66), so the quick level's numbers are those of a steady
 //! state, and the S/15 row may be a phase of the same slow swing: the
 //! convergence above is two points of a flow whose finest run still moves.
-//! Run on from its t = 3000 checkpoint (one thread) the paper level does not
-//! settle: the Reynolds number of its flux falls on, 90.3, 89.4, 86.9, 83.5,
-//! 78.9 and 71.3 at t = 3250, 3500, … 4500, while its fluid grows from
-//! 26 005 to 26 668 particles (+2.5 %; mass +3.3 %). They pile up towards the
-//! outflow: at t = 4500 their number per lattice cell is 1.01 over
-//! x = 0–20, 1.05 over 60–80 and 1.09 over 80–95 (1.00, 1.03 and 1.04 at
-//! t = 3000), their continuity density within 0.2 % of ρ0, and their speed
-//! falls along the channel as their number rises (mean u 0.052 → 0.046).
-//! The packing of the particles and their density drift apart (the
-//! summation density Σ m_j W_ij of interior particles over x = 85–95 is
-//! 1.040 at t = 3000 and 1.088 at 4500, their continuity density 1.000;
-//! over x = 5–15 1.007 and 1.013), and the outflow (its buffer steady at
-//! 259–266 particles, as dense as the fluid beside it) passes fewer of them
-//! than the inflow feeds. S/10 shows none of it to the case's end at
-//! t = 3000 (mass error 0.11 %), but run on to t = 6000 (`run`, 2 threads,
-//! 404 s) it shows the same, later and slower: the Reynolds number of its
-//! flux 111.2, 107.0, 98.6, 93.1 at t = 3000, 4000, 5000, 6000 (x_r/S 2.47
-//! → 2.20), its fluid mass +0.11 %, +0.65 %, +1.18 %, +1.43 %. So the
-//! quick level's steady state is a plateau before the same drift, not the
-//! end of it. The paper level, run on, stopped at t = 4834.2 (step 32 538), a fluid
-//! particle 0.061 inside the bed at x = 86.9, in the piled-up fluid (26 999
-//! particles, mass +4.6 %). Traced to the shifts: from the S/10 run's
-//! t = 6000 checkpoint, nine steps with a snapshot each, the summation
-//! density Σ m_j W_ij of every particle away from the walls against its
-//! density (matched by id) grows along its path, ln(Σ m W/ρ) by 6.2 × 10⁻⁵
-//! per unit time over x = 40–80 and 9.3 × 10⁻⁵ over x = 80–96 (standard
-//! errors 0.1 × 10⁻⁵), and by 0.9 and 0.95 × 10⁻⁵ with the shifting
-//! switched off for those steps. The shifts rearrange the particles and
-//! raise their summation density; Eq. 7's Taylor correction books none of
-//! it in ρ, so the pressure never resists the packing (a Shepard
-//! re-initialisation would not see it either: a uniformly denser packing
-//! leaves Σ m W / Σ V W at ρ). Tried (a scratch build) and dropped: each
-//! shift's volume change taken into the density instead of Eq. 7's
-//! pressure correction, ρ_i ← ρ_i (1 − Σ_j (δr_j − δr_i)·∇_i W_ij V_j) at
-//! the next continuity pass (it books a single shift's change of Σ m W to
-//! within 3 % on a jittered box). At S/10 to t = 6000 it leaves no pile-up
-//! (Σ m W/ρ flat at 0.985 along the channel, the fluid 4729 → 4718
-//! particles by t = 3000 and steady after, mass −1.7 %), but the flow runs
-//! 49–58 % fast (Re of the flux 149 at t = 3000, 158 at 6000): along the
-//! inlet channel the density falls (0.9987 → 0.9953), a pressure drop
-//! three times what the body force balances there. It also cost 2.4 % per particle-step with
-//! the paper's form chosen. With the renormalized divergence of δr instead
-//! (the trace of L_i Σ_j (δr_j − δr_i) ⊗ ∇_i W_ij V_j) the flux ran as fast
-//! (Re 103.0 and 121.7 at t = 1000 and 1500, against 103.0 and 122.9, and
-//! 99.3 and 113.4 with Eq. 7) and the density left its bound at t = 1569.
-//! The difference form's sum over the particles, Σ_i V_i ∇·δr_i =
-//! −2 Σ_i V_i δr_i·Σ_j ∇_i W_ij V_j, is positive for a shift down the
-//! kernel-gradient sum (it lowers Σ m W in total without changing the
-//! area); the conservative form Σ_j (δr_j + δr_i)·∇_i W_ij V_j, whose sum
-//! vanishes, ran as fast again (Re 103.3, 121.6, 134.2, 146.8, 157.8 at
-//! t = 1000, 1500, … 3000), the fluid falling to 4599 particles by
-//! t = 3500 (mass −4.1 %), Σ m W/ρ 0.96–0.97 along the outlet channel.
-//! With the volume booked (difference form), the walls' rule matters: cut
-//! to particles within 0.3Δx of a wall, or dropped (the pressure now
-//! resists a particle's approach), the flux runs at Re 96.3, 106.6, 112.2,
-//! 117.3, 119.6 and 96.2, 104.4, 115.1, 120.4, 120.4 at t = 1000, 1500, …
-//! 3000 (Eq. 7 with the rule: 99.3, 113.4, 113.7, 109.3, 111.2), the fluid
-//! steady (4722 particles at t = 3000 without the rule, Σ m W/ρ 0.986–0.988
-//! along the channel, no particle in a wall), but its profiles 11.7–15.1 %
-//! off at t = 3000, outside the quick tolerance, and the inlet channel's
-//! density still falling along it (0.9991 → 0.9949). Run on to t = 6000
-//! without the rule it stays so: Re of the flux 122.1, 125.2, 123.4 at
-//! t = 4000, 5000, 6000, the fluid at 4717–4722 particles, no particle in
-//! a wall. At S/15 (one thread, 1153 s) the excess hardly falls: Re 94.5,
-//! 106.4, 112.3, 115.5, 117.5 at t = 1000, 1500, … 3000 (Eq. 7: 104 at
-//! t = 3000, +4.1 %), profiles 11.2–12.7 % off, the fluid 10 485 → 10 347
-//! particles (mass −1.5 %). It holds the fluid, but its flux is biased by
-//! a sixth at both resolutions, so it does not replace Eq. 7 here.
+//! Run on past t = 3000 the paper level does not settle: its flux keeps
+//! falling (Re 71.3 at t = 4500) while its fluid grows (mass +3.3 %) and
+//! piles up towards the outflow, until a particle enters the bed at
+//! t = 4834; S/10 run on to t = 6000 shows the same, later and slower
+//! (mass +1.43 %). Traced to the shifts: under the walls' rule that no
+//! fluid particle within R of a wall is shifted towards it
+//! (`sph_boundary::Wall`) they pack the particles (Σ_j m_j W_ij grows along
+//! each path) and Eq. 7's Taylor correction books none of it in ρ, so the
+//! pressure never resists the packing. Each remedy tried (the shifts'
+//! volume change booked in ρ, in three forms, with the walls' rule kept,
+//! cut or dropped) ran the flux fast by a sixth or more at S/10 and S/15;
+//! the rule cut to 0.3Δx or 0.55Δx of a wall without the booking lost 10 %
+//! of the fluid or gained 4 %. `docs/VALIDATION.md` ("The backward-facing
+//! step") has the measurements.
 //!
-//! Where the shifts' bias comes from: the walls' rule that no fluid
-//! particle within R of a wall is shifted towards it
-//! (`sph_boundary::Wall`). In the piled-up state the fluid beside the
-//! bottom wall is denser than the wall's lattice, and its gradient sums
-//! point towards the wall (the shift's v_y −3 to −7 × 10⁻³ over the first
-//! four rows, x = 40–90, t = 6000), which the rule removes; one step from
-//! that checkpoint, the shifts change ln Σ m W of the particles away from
-//! the walls by +5.1 and +7.75 × 10⁻⁵ per unit time over x = 40–80 and
-//! 80–96 (−3.1 × 10⁻⁵ over 0–40) with the rule, by −61 and −49 × 10⁻⁵
-//! without it. Run from the start with the rule only for particles within
-//! 0.3Δx of a wall (a scratch build), S/10 loses fluid instead: 4729 →
-//! 4382 → 4318 particles at t = 1000 and 1500 (mass −9.8 %); within
-//! 0.55Δx, it gains 3.8 % by t = 1000 (4911 particles, against 4771 with
-//! the rule as it is). With Eq. 7 the fluid's particle count is set by the
-//! bias of the shifts at its walls, not by its pressure: in the piled-up
-//! state the rows beside the bottom wall have moved off it (the first from
-//! y = 0.240 at the start to 0.295 at t = 3000, the second from 0.721 to
-//! 0.886), where the start's gradient sums were balanced to 4 × 10⁻⁴.
-//!
-//! Re = 389 converges at about order 0.6 (x_r/S 25.5 → 20.1 %, profiles
-//! 11.6 → 8.7 % on average), which would leave x_r/S some 14 % short at the
-//! paper's h1/32: its paper level fails, and its quick level (in the gate)
-//! guards only what S/10 gives (`RE389_QUICK`). At S/20 (one thread beside another run) it stopped at t = 315.87
-//! (step 8595), a fluid particle 0.063 inside the top wall at x = −25.22,
-//! 0.78 past the inflow's threshold, and S/10 run on stopped the same way at
-//! t = 652.9 (1.5 past it): fluid taken into the guided inflow had started
-//! tracks of its own, one 0.31Δx below the top wall, whose particles crossed
-//! into the fluid there and drifted into the wall. With the fluid taken in
-//! put on the buffer's nearest track (`OpenBoundary` module doc), S/20 runs
-//! past that point to t = 400 (x_r/S 6.17 at t = 350, 6.34 at 400; its
-//! fluid mass +1.3 %), and S/10 runs to t = 1800 (42 particles taken in by t = 900, the inflow's 11 tracks
-//! those of the start; mass −0.43 % at t = 900, −0.68 % at 1800). Its x_r/S
-//! every 100 from t = 300 is 5.40, 5.87, 5.67, 5.81, 5.94, 6.42, 6.64, and
-//! from t = 1000 to 1800 5.59–6.46 (mean 6.17, −23 %): unsteady about a
-//! mean that the case's end at t = 600 already shows. Its flow is not
-//! steady at t = 600:
-//! near-wall samples of the S/10 run every 100 from t = 200 give x_r/S
-//! between 5.1 and 6.3, and a recirculation on the top wall over
-//! x/S ≈ 5.5–10 that the grid solution does not have. Two diagnostics at
-//! S/10 (scratch builds, one thread): the parabola prescribed at the inflow
-//! for the whole run, as the grid has it, gives the same (x_r/S 5.94,
-//! −25.7 %; profiles 8.2, 9.4, 9.4, 14.0 %), so the inflow is not what holds
-//! it back; c0 = 20 instead of 10 (Ma 0.05, twice the steps) gives x_r/S
-//! 6.66 (−16.7 %; profiles 9.4, 10.3, 15.0, 12.3 %) although the flux at
-//! the stations falls 7.7 % below the held one (the fluid mass 2.2 % below
-//! its start). That is one instant of an unsteady flow (and an earlier
-//! build), though: three more diagnostics at S/10 (`sph-validate run` on the
-//! scene, snapshots every 100, x_r/S from each by the case's definition,
-//! 2026-12-17), c0 = 20, the time step halved at c0 = 10 (`cfl` 0.5) and
-//! the density diffusion doubled (δ = 0.2), give x_r/S 5.07, 5.71, 6.02,
-//! 6.15; 5.36, 5.85, 5.60, 6.40; and 5.67, 5.90, 6.07, 5.44 at t = 300, 400,
-//! 500, 600 (means 5.74, 5.80, 5.77) against the case's 5.40, 5.87, 5.67,
-//! 5.81 (5.69): none moves the mean by more than 2 %, so the shortfall is
-//! not compressibility, the time step's error or the density diffusion's.
-//! The Monaghan–Gingold viscous operator instead of Morris's (the same
-//! series): 5.17, 6.02, 6.29, 6.10 (mean 5.90, +3.7 %), not it either.
-//! Without shifting there is no run to compare: a particle enters the top
-//! wall beside the inflow at step 178 (t = 13.1).
-//! More diagnostics at Δx = 0.49 (`sph-validate run` on the scene to
-//! t = 600, snapshots every 50, x_r/S by the wall shear as the case now
-//! measures it, mean over t = 300–600; 2026-12-17): the case's numerics
-//! 6.34 (−20.7 %); the background pressure halved and quartered (0.5 and
-//! 0.25, the outflow's level with it) 5.70 and 6.40; the shifting's
-//! coefficient scaled by 0.25, 0.5, 2 and 4 (`reference_velocity` 0.25
-//! and 0.5, which sets only that coefficient, and a scratch build for 2
-//! and 4; Eq. 8's clamp unchanged) 5.83, 6.15, 6.34 and 6.28; Wendland C2
-//! at h = 2Δx 6.08.
-//! None closes the gap (−29 to −20 %). The flow is noisy at this
-//! resolution: in the inlet channel the transverse velocity's rms within
-//! 2Δx bins is 0.02–0.03 (3–5 % of U_avg) and the pressure's 0.05–0.08,
-//! uniform along the channel from the inflow to the step (so not made by
-//! the inflow), against 0.1–0.2 % of U in the cylinder case's uniform
-//! upstream flow at D/Δx = 20 and 40: the channel's shear moves
-//! neighbouring rows past each other by up to 0.4 U_max per Δx of height
-//! (at the walls; 10.6 particles across h1). Wendland C2 halves that noise (0.012–0.02)
-//! without lengthening the bubble.
+//! Re = 389 at the paper's h1/32 (`all backward-facing-step-re389 --level
+//! paper`, 2 threads, 2026-12-23; 24 616 steps of 53 988 particles,
+//! 5569 s on a 2-core AMD EPYC of family 23, compiles beside it for some
+//! ten minutes) fails: x_r/S 6.759 (−15.5 % against the grid's 8.000; the
+//! paper's own 7.84, Armaly's 7.94), its instants 6.09, 6.40, 6.56, 6.70,
+//! 7.27, 7.11 and 7.19 every 50 from t = 300, still growing at the end
+//! (the last three −9.1 to −11.1 %); the profiles 2.6, 3.6, 5.9 and 12.5 %
+//! (the last two outside 5 %), the mass error 1.57 % (the paper's 2.13 %;
+//! 45 048 → 45 845 particles), the Re of the flux 383.7, and a
+//! recirculation on the top wall 4.1 S long at the end that the grid
+//! solution does not have. Health: no particle in a solid, the mass
+//! balance closed to 8.7 × 10⁻¹³, but the density 5.05 % from ρ0 at step 4
+//! (the start's meeting parabolas, `RE389_QUICK`). With the mean x_r/S by
+//! the wall shear, −21.3 % at S/10 (the gate), −17.8 % at S/15 (2026-12-17)
+//! and −15.5 % at h1/32 fall at first order in Δx towards about −12.6 %,
+//! not to zero (a straight line in Δx through the S/10 and h1/32 points
+//! passes within 0.6 points of S/15): the shortfall is more than
+//! resolution, and the time of the paper's run leaves the bubble still
+//! growing. The quick level (in the gate) guards only what S/10 gives
+//! (`RE389_QUICK`).
+//! None of the inflow (its parabola prescribed for the whole run),
+//! compressibility (c0 = 20), the time step (halved), the density
+//! diffusion (doubled), the viscous operator (Monaghan–Gingold), the
+//! background pressure (halved, quartered), the shifting's coefficient
+//! (× 0.25 to × 4) or the kernel (Wendland C2) closes the gap at S/10: the
+//! means of x_r/S over t = 300–600 read −29 to −20 %. The S/10 flow is
+//! noisy (in the inlet channel the transverse velocity's rms is 3–5 % of
+//! U_avg) and has a recirculation on the top wall over x/S ≈ 5.5–10 that
+//! the grid solution does not have. `docs/VALIDATION.md` ("The
+//! backward-facing step") has these runs.
 //!
 //! Tried and dropped (each at S/10; the history is in the repository's log):
 //! - guided outflows whose velocity evolves: fed unevenly by the fluid
@@ -368,9 +269,9 @@ const RE100_QUICK: Settings = Settings {
 /// (R/8 × R/4, profiles 8.8–13.3 %: the unsteady S/10 flow caught at
 /// another phase), and its tolerance was 33 %. These errors fall at about
 /// order 0.6 (x_r/S 25.5 → 20.1 % short from S/10 to S/15, by the first
-/// measure), which would leave some 14 % at the paper's resolution: the
-/// paper level's 5 % is not met (module doc), and this level only guards
-/// what S/10 gives.
+/// measure), which would have left some 14 % at the paper's resolution;
+/// measured there, x_r/S reads −15.5 % (module doc): the paper level's 5 %
+/// is not met, and this level only guards what S/10 gives.
 ///
 /// The scene's start has the inlet channel's parabola meet the downstream
 /// one at the step face, which rarefies the fluid there by 4 % of ρ0
