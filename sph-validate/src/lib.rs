@@ -8,6 +8,7 @@ pub mod cases;
 pub mod cfl;
 pub mod figures;
 pub mod health;
+pub mod jobs;
 pub mod metrics;
 pub mod progress;
 pub mod registry;

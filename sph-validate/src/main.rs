@@ -5,10 +5,12 @@ use clap::{Parser, Subcommand};
 use sph_core::kernel::KernelChoice;
 use sph_core::params::IntegratorChoice;
 use sph_validate::bench::{self, BenchNumerics, BenchScene};
+use sph_validate::jobs::Jobs;
 use sph_validate::registry::{self, Level};
 use sph_validate::report::{number, write_report, CaseResult};
 use sph_validate::sweep::{self, Numerics};
 use sph_validate::{cfl, snapshot};
+use std::num::NonZeroUsize;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -73,6 +75,10 @@ enum Command {
         /// OUT/CASE/ (without: every case starts afresh).
         #[arg(long)]
         resume: bool,
+        /// Cases run at once, each on an equal share of the cores (default:
+        /// one, on every core).
+        #[arg(long)]
+        jobs: Option<NonZeroUsize>,
         /// Output folder.
         #[arg(long, default_value = "output")]
         out: PathBuf,
@@ -148,6 +154,10 @@ enum Command {
         /// OUT/CASE/ (without: every case starts afresh).
         #[arg(long)]
         resume: bool,
+        /// Cases run at once, each on an equal share of the cores (default:
+        /// one, on every core).
+        #[arg(long)]
+        jobs: Option<NonZeroUsize>,
         /// Output folder.
         #[arg(long, default_value = "output/stability")]
         out: PathBuf,
@@ -172,6 +182,7 @@ fn main() -> ExitCode {
             list,
             candidates,
             resume,
+            jobs,
             out,
         } => run_all(
             filter.as_deref(),
@@ -180,6 +191,7 @@ fn main() -> ExitCode {
                 list,
                 candidates,
                 resume,
+                jobs,
             },
             &out,
         ),
@@ -215,6 +227,7 @@ fn main() -> ExitCode {
             filter,
             list,
             resume,
+            jobs,
             out,
         } => {
             let cases = registry::stability_cases()
@@ -225,6 +238,7 @@ fn main() -> ExitCode {
                 list,
                 candidates: false,
                 resume,
+                jobs,
             };
             run_cases(cases, Level::Paper, how, false, &out)
         }
@@ -273,6 +287,8 @@ struct Selection {
     candidates: bool,
     /// Continue each from its checkpoint.
     resume: bool,
+    /// Cases at once (`Jobs::new`; one without a request).
+    jobs: Option<NonZeroUsize>,
 }
 
 fn run_all(filter: Option<&str>, level: Level, how: Selection, out: &std::path::Path) -> ExitCode {
@@ -326,28 +342,14 @@ fn run_cases(
         }
         return ExitCode::SUCCESS;
     }
-    let mut results = Vec::new();
-    for case in cases {
-        eprintln!("running {} ({level:?})", case.name());
-        let folder = out.join(case.name());
-        if let Err(e) = start_afresh_unless(how.resume, &folder) {
-            eprintln!("{e}");
+    let jobs = Jobs::for_this_machine(how.jobs, cases.len());
+    let results = match jobs.run(&cases, |case| run_case(*case, level, how, compare_snapshots, out)) {
+        Ok(results) => results,
+        Err(e) => {
+            eprintln!("cannot start {} threads for a case: {e}", jobs.threads_each);
             return ExitCode::FAILURE;
         }
-        let outcome = case.run(level, &folder).map_err(|e| e.to_string());
-        let snapshot_change = match &outcome {
-            Ok(o) if compare_snapshots => snapshot::compare(case.name(), o).err(),
-            _ => None,
-        };
-        let result = CaseResult {
-            name: case.name().to_string(),
-            description: case.description().to_string(),
-            outcome,
-            snapshot_change,
-        };
-        print_result(&result);
-        results.push(result);
-    }
+    };
     if let Err(e) = write_report(out, level, &results) {
         eprintln!("cannot write the report into {}: {e}", out.display());
         return ExitCode::FAILURE;
@@ -360,6 +362,34 @@ fn run_cases(
     } else {
         ExitCode::FAILURE
     }
+}
+
+/// Runs one case of [`run_cases`] and prints its result.
+fn run_case(
+    case: &'static dyn registry::Case,
+    level: Level,
+    how: Selection,
+    compare_snapshots: bool,
+    out: &std::path::Path,
+) -> CaseResult {
+    let threads = rayon::current_num_threads();
+    let plural = if threads == 1 { "" } else { "s" };
+    eprintln!("running {} ({level:?}, {threads} thread{plural})", case.name());
+    let folder = out.join(case.name());
+    let outcome = start_afresh_unless(how.resume, &folder)
+        .and_then(|()| case.run(level, &folder).map_err(|e| e.to_string()));
+    let snapshot_change = match &outcome {
+        Ok(o) if compare_snapshots => snapshot::compare(case.name(), o).err(),
+        _ => None,
+    };
+    let result = CaseResult {
+        name: case.name().to_string(),
+        description: case.description().to_string(),
+        outcome,
+        snapshot_change,
+    };
+    print_result(&result);
+    result
 }
 
 /// Removes the checkpoint a case's last run left in `folder`, unless the

@@ -8,10 +8,13 @@
 //! keep the values their particles entered with, does clearly worse, as in
 //! the paper's Fig. 5.
 //!
-//! Measured: worst 0.266 %, mean 0.053 % over the 100 samples, fluid count
-//! within 0.39 %. Federico et al.: worst 1.555 %, mean 0.247 % up to
-//! t√(g/H) = 38 (the proposed inflow over the same time: 0.266 %, 0.066 %),
-//! when a frozen outflow particle next to the bed enters it.
+//! Measured (2026-12-23): worst 0.271 %, mean 0.052 % over the 100
+//! samples, fluid count within 0.34 %. Federico et al.: worst 0.220 %, mean
+//! 0.057 % up to t√(g/H) = 24 (the proposed inflow over the same time:
+//! 0.207 %, 0.063 %), when a particle next to the bed enters it (step 3948,
+//! x = 2.13, at the outflow's threshold): what tells the two apart is now
+//! that run's end, not its MSEP before it. (Earlier builds: 0.266 % and
+//! 0.39 %; Federico et al. 1.555 % up to t√(g/H) = 38.)
 
 use crate::common;
 
