@@ -110,6 +110,7 @@
 //! resolution, and the time of the paper's run leaves the bubble still
 //! growing. The quick level (in the gate) guards only what S/10 gives
 //! (`RE389_QUICK`).
+//!
 //! None of the inflow (its parabola prescribed for the whole run),
 //! compressibility (c0 = 20), the time step (halved), the density
 //! diffusion (doubled), the viscous operator (Monaghan–Gingold), the
@@ -571,7 +572,7 @@ impl BackwardFacingStep {
         )?;
         flow_snapshot(
             &out.join("snapshot.png"),
-            &format!("{}: t = {:.0} s (x/S, y/S)", self.name, sim.time()),
+            &format!("{}: t = {:.0} (x/S, y/S)", self.name, sim.time()),
             sim.particles(),
             (STEP, u_avg),
             SNAPSHOT_TOP,
