@@ -8,7 +8,7 @@
 //! last runs alone on half the machine. Measured on a 2-core AMD EPYC
 //! (family 23, 2026-12-23), the quick gate one case at a time on 2
 //! threads took 1004 s; two at a time on 1 thread each, in the registry's
-//! order, 1056 s (the last case, the Re = 389 step, ran its final 350 s
+//! order, 1056 s (the last case, the Re = 389 step, ran its final 320 s or so
 //! alone). Each case on 1 thread beside another ran 1.5 to 2.1 times
 //! longer than alone on 2 (the open channel 202 s against 130 s, the
 //! cylinder 397 against 199, the Re = 100 step 451 against 266). The
