@@ -15,6 +15,9 @@
 //! results do not depend on the number of threads (`sph_core` gathers its
 //! sums in a fixed order): every snapshot of that run matched. The cost a
 //! case reports names the threads it ran on, not the case beside it.
+//! Smaller cases do gain: the two open channels at 16 across (992
+//! particles, `stability coarse-open-channel`) took 30.9 s one at a time
+//! and 23.5 s side by side, their reports the same but for the cost.
 
 use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicUsize, Ordering};
