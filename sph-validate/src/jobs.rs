@@ -21,7 +21,6 @@
 
 use std::num::NonZeroUsize;
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 /// How many cases run at once, and on how many threads each.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -64,7 +63,6 @@ impl Jobs {
         run: impl Fn(&T) -> R + Sync,
     ) -> Result<Vec<R>, rayon::ThreadPoolBuildError> {
         let next = AtomicUsize::new(0);
-        let results: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
         let pools = (0..self.concurrent.min(items.len()))
             .map(|_| {
                 rayon::ThreadPoolBuilder::new()
@@ -72,26 +70,27 @@ impl Jobs {
                     .build()
             })
             .collect::<Result<Vec<_>, _>>()?;
-        std::thread::scope(|scope| {
-            for pool in &pools {
-                scope.spawn(|| loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(item) = items.get(k) else { break };
-                    let result = pool.install(|| run(item));
-                    *results[k]
-                        .lock()
-                        .expect("no worker panics while holding a result") = Some(result);
-                });
-            }
+        let mut finished: Vec<(usize, R)> = std::thread::scope(|scope| {
+            let workers: Vec<_> = pools
+                .iter()
+                .map(|pool| {
+                    scope.spawn(|| {
+                        let mut done = Vec::new();
+                        loop {
+                            let k = next.fetch_add(1, Ordering::Relaxed);
+                            let Some(item) = items.get(k) else { break done };
+                            done.push((k, pool.install(|| run(item))));
+                        }
+                    })
+                })
+                .collect();
+            workers
+                .into_iter()
+                .flat_map(|w| w.join().expect("no item panicked"))
+                .collect()
         });
-        Ok(results
-            .into_iter()
-            .map(|r| {
-                r.into_inner()
-                    .expect("no worker panicked")
-                    .expect("every item was run")
-            })
-            .collect())
+        finished.sort_unstable_by_key(|&(k, _)| k);
+        Ok(finished.into_iter().map(|(_, r)| r).collect())
     }
 }
 
@@ -101,49 +100,24 @@ mod tests {
 
     #[test]
     fn the_cores_are_shared_among_the_cases_at_once() {
-        let jobs = |n: usize| NonZeroUsize::new(n);
-        assert_eq!(
-            Jobs::new(None, 6, 2),
-            Jobs {
-                concurrent: 1,
-                threads_each: 2
-            }
-        );
-        assert_eq!(
-            Jobs::new(jobs(2), 6, 2),
-            Jobs {
-                concurrent: 2,
-                threads_each: 1
-            }
-        );
-        assert_eq!(
-            Jobs::new(jobs(6), 6, 16),
-            Jobs {
-                concurrent: 6,
-                threads_each: 2
-            }
-        );
-        assert_eq!(
-            Jobs::new(jobs(8), 3, 16),
-            Jobs {
-                concurrent: 3,
-                threads_each: 5
-            }
-        );
-        assert_eq!(
-            Jobs::new(jobs(2), 6, 1),
-            Jobs {
-                concurrent: 2,
-                threads_each: 1
-            }
-        );
-        assert_eq!(
-            Jobs::new(jobs(4), 0, 2),
-            Jobs {
-                concurrent: 1,
-                threads_each: 2
-            }
-        );
+        // (requested, cases, cores) → (concurrent, threads_each)
+        for ((requested, cases, cores), (concurrent, threads_each)) in [
+            ((0, 6, 2), (1, 2)),
+            ((2, 6, 2), (2, 1)),
+            ((6, 6, 16), (6, 2)),
+            ((8, 3, 16), (3, 5)),
+            ((2, 6, 1), (2, 1)),
+            ((4, 0, 2), (1, 2)),
+        ] {
+            assert_eq!(
+                Jobs::new(NonZeroUsize::new(requested), cases, cores),
+                Jobs {
+                    concurrent,
+                    threads_each
+                },
+                "{requested} jobs asked (0: none), {cases} cases, {cores} cores"
+            );
+        }
     }
 
     #[test]
