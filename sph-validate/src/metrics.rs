@@ -201,23 +201,23 @@ pub fn fundamental_amplitude(times: &[f64], values: &[f64], frequency: f64) -> f
 /// (y, u) of the particles beside it: returns a, or `None` where the
 /// samples do not determine a and b (fewer than two distinct heights).
 ///
-/// The normal equations [Σy² Σy³; Σy³ Σy⁴] (a, b) = (Σyu, Σy²u), solved by
-/// Cramer's rule; the quadratic makes the fit exact for a Couette and a
-/// Poiseuille profile, and for the reversed flow of a recirculation near
-/// its end, whose profile bends within a few Δx of the wall.
+/// The normal equations [Σy² Σy³; Σy³ Σy⁴] (a, b) = (Σyu, Σy²u), solved
+/// by [`sph_core::math::inverse`] (the fit's own scale, Σy² Σy⁴, sets what
+/// counts as singular: samples at one height); the quadratic makes the fit
+/// exact for a Couette and a Poiseuille profile, and for the reversed flow
+/// of a recirculation near its end, whose profile bends within a few Δx
+/// of the wall.
 pub fn wall_shear_rate(samples: impl IntoIterator<Item = (f64, f64)>) -> Option<f64> {
-    let (mut y2, mut y3, mut y4, mut yu, mut y2u) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    use sph_core::math::inverse;
+    let mut normal = Matrix::<2>::zeros();
+    let mut rhs = Vector::<2>::zeros();
     for (y, u) in samples {
-        let sq = y * y;
-        y2 += sq;
-        y3 += sq * y;
-        y4 += sq * sq;
-        yu += y * u;
-        y2u += sq * u;
+        let basis = Vector::<2>::new(y, y * y);
+        normal += basis * basis.transpose();
+        rhs += basis * u;
     }
-    let det = y2 * y4 - y3 * y3;
-    // Relative to its own scale: zero for samples at one height.
-    (det > 1e-9 * y2 * y4).then(|| (yu * y4 - y2u * y3) / det)
+    let scale = normal.diagonal().product();
+    inverse(&normal, 1e-9 * scale).map(|inv| (inv * rhs)[0])
 }
 
 /// The reattachment point of the recirculation behind a step: the

@@ -33,7 +33,7 @@
 //! | 389 | S/10 | 5.96 (−25.5 %) | 6.9, 9.7, 11.9, 17.8 % | +0.3 % | 0.02 % | 238 s |
 //! | 389 | S/15 | 6.39 (−20.1 %) | 5.3, 7.5, 7.7, 14.3 % | −1.2 % | 0.88 % | 1131 s |
 //! | 389 | S/10, the inflow's taken-in fluid on its nearest track (below) | 5.81 (−27.4 %) | 7.9, 8.6, 11.5, 9.5 % | −2.2 % | 0.39 % | 210 s, 2 threads |
-//! | 389 | h1/32 (paper), x_r/S by the wall shear, mean of the last half | 6.76 (−15.5 %) | 2.6, 3.6, 5.9, 12.5 % | −1.4 % | 1.57 % | 5569 s, 2 threads |
+//! | 389 | h1/32 (paper) to t = 600, x_r/S by the wall shear, mean of the last half | 6.76 (−15.5 %) | 2.6, 3.6, 5.9, 12.5 % | −1.4 % | 1.57 % | 5569 s, 2 threads |
 //!
 //! The x_r/S of this table and of the paragraphs below are the case's
 //! first measure, the sign change of u one Δx above the wall at the run's
@@ -91,25 +91,29 @@
 //! step") has the measurements.
 //!
 //! Re = 389 at the paper's h1/32 (`all backward-facing-step-re389 --level
-//! paper`, 2 threads, 2026-12-23; 24 616 steps of 53 988 particles,
-//! 5569 s on a 2-core AMD EPYC of family 23, compiles beside it for some
-//! ten minutes) fails: x_r/S 6.759 (−15.5 % against the grid's 8.000; the
-//! paper's own 7.84, Armaly's 7.94), its instants 6.09, 6.40, 6.56, 6.70,
-//! 7.27, 7.11 and 7.19 every 50 from t = 300, still growing at the end
-//! (the last three −9.1 to −11.1 %); the profiles 2.6, 3.6, 5.9 and 12.5 %
-//! (the last two outside 5 %), the mass error 1.57 % (the paper's 2.13 %;
-//! 45 048 → 45 845 particles), the Re of the flux 383.7, and a
+//! paper`, 2 threads, 2026-12-23; a 2-core AMD EPYC of family 23), when
+//! the scene ended at t = 600 (24 616 steps of 53 988 particles, 5569 s,
+//! compiles beside it for some ten minutes), failed: x_r/S 6.759 (−15.5 %
+//! against the grid's 8.000; the paper's own 7.84, Armaly's 7.94), its
+//! instants 6.09, 6.40, 6.56, 6.70, 7.27, 7.11 and 7.19 every 50 from
+//! t = 300, still growing at the end; the profiles 2.6, 3.6, 5.9 and
+//! 12.5 % (the last two outside 5 %), the mass error 1.57 % (the paper's
+//! 2.13 %; 45 048 → 45 845 particles), the Re of the flux 383.7, and a
 //! recirculation on the top wall 4.1 S long at the end that the grid
 //! solution does not have. Health: no particle in a solid, the mass
 //! balance closed to 8.7 × 10⁻¹³, but the density 5.05 % from ρ0 at step 4
-//! (the start's meeting parabolas, `RE389_QUICK`). With the mean x_r/S by
-//! the wall shear, −21.3 % at S/10 (the gate), −17.8 % at S/15 (2026-12-17)
-//! and −15.5 % at h1/32 fall at first order in Δx towards about −12.6 %,
-//! not to zero (a straight line in Δx through the S/10 and h1/32 points
-//! passes within 0.6 points of S/15): the shortfall is more than
-//! resolution, and the time of the paper's run leaves the bubble still
-//! growing. The quick level (in the gate) guards only what S/10 gives
-//! (`RE389_QUICK`).
+//! (the start's meeting parabolas, `RE389_QUICK`). Run on from that end
+//! (its checkpoint with the end moved: the trajectory of a run to the
+//! later end), x_r/S reads 7.22, 7.50, 8.03 and 7.86 at t = 700, 800, 852
+//! and 884 (−1.7 to +0.4 % at the last two), while the top wall's bubble
+//! shrinks to 2.4–3.4 S and moves upstream (x/S 4.2–7.1 at t = 884): the
+//! flow was still developing at t = 600, so the scene now runs to
+//! t = 1800 (`RE389_QUICK_END`). The convergence read from the t = 600
+//! runs, the mean x_r/S −21.3 % at S/10 (the gate), −17.8 % at S/15
+//! (2026-12-17, still rising at t = 600) and −15.5 % at h1/32, first order
+//! towards about −12.6 %, mixed the S/10 flow, unsteady about its mean by
+//! then, with finer flows that had not developed. The quick level (in the
+//! gate) guards only what S/10 gives (`RE389_QUICK`).
 //!
 //! None of the inflow (its parabola prescribed for the whole run),
 //! compressibility (c0 = 20), the time step (halved), the density
@@ -187,6 +191,8 @@ pub(crate) const REATTACHMENT_SAMPLES: usize = 7;
 struct Settings {
     /// Δx, or `None` for the scene's own (the paper's).
     spacing: Option<f64>,
+    /// The end time, or `None` for the scene's own (the paper's).
+    end: Option<f64>,
     /// Largest |x_r/x_r,ref − 1|.
     reattachment: f64,
     /// Largest relative L2 of a profile, in units of the reference maximum.
@@ -199,6 +205,7 @@ struct Settings {
 /// solution, every profile within 5 % of its maximum, mass error ≤ 2 %.
 const PAPER: Settings = Settings {
     spacing: None,
+    end: None,
     reattachment: 0.05,
     profile: 0.05,
     mass: 0.02,
@@ -233,6 +240,7 @@ pub(crate) const QUICK_SPACING: f64 = STEP / 10.0;
 /// the mass error 0.20 %.
 const RE100_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
+    end: None,
     reattachment: 0.06,
     profile: 0.10,
     mass: 0.02,
@@ -271,8 +279,9 @@ const RE100_QUICK: Settings = Settings {
 /// another phase), and its tolerance was 33 %. These errors fall at about
 /// order 0.6 (x_r/S 25.5 → 20.1 % short from S/10 to S/15, by the first
 /// measure), which would have left some 14 % at the paper's resolution;
-/// measured there, x_r/S reads −15.5 % (module doc): the paper level's 5 %
-/// is not met, and this level only guards what S/10 gives.
+/// measured there, x_r/S read −15.5 % at t = 600, but that flow was still
+/// developing (module doc, [`RE389_QUICK_END`]); this level only guards
+/// what S/10 gives.
 ///
 /// The scene's start has the inlet channel's parabola meet the downstream
 /// one at the step face, which rarefies the fluid there by 4 % of ρ0
@@ -308,10 +317,28 @@ const RE100_QUICK: Settings = Settings {
 /// the inflow its description records.
 const RE389_QUICK: Settings = Settings {
     spacing: Some(QUICK_SPACING),
+    end: Some(RE389_QUICK_END),
     reattachment: 0.28,
     profile: 0.23,
     mass: 0.02,
 };
+
+/// The end of the Re = 389 quick level, t = 600; the scene runs the paper
+/// level to t = 1800.
+///
+/// Decision: the paper level runs three times longer than the quick one.
+/// At the paper's h1/32 the bottom wall's recirculation is still growing
+/// at t = 600 (x_r/S 6.09 at t = 300, 7.19 at 600; run on from that
+/// checkpoint, 7.22 at 700, 7.50 at 800 and 8.03 at 852, against the
+/// grid's 8.00), while the top wall's shrinks (4.1 S long at t = 600,
+/// 2.4 S at 784), and the paper itself reaches its steady state "after
+/// around 120 000 steps" (this scene's 1800 are about 74 000). The S/10
+/// flow of the quick level is unsteady about a mean that t = 600 already
+/// shows: run on to t = 1800 (2026-12-17, `docs/VALIDATION.md`, "Re = 389:
+/// the shortfall of x_r/S") its x_r/S read 5.59–6.46 from t = 1000 to
+/// 1800 (mean 6.17) against the mean of 6.14 over the gate's t = 300–600,
+/// so the quick level keeps its end and its snapshot.
+const RE389_QUICK_END: f64 = 600.0;
 
 /// The step at one Reynolds number.
 pub struct BackwardFacingStep {
@@ -406,13 +433,17 @@ impl BackwardFacingStep {
         }
     }
 
-    /// The case's scene at `level`'s resolution.
+    /// The case's scene at `level`'s resolution and run length.
     pub fn scene(&self, level: Level) -> Result<Scene, Box<dyn Error>> {
-        let scene = Scene::from_json(self.scene, self.name)?;
-        Ok(match self.settings(level).spacing {
-            Some(dx) => scene.with_particle_spacing(dx),
-            None => scene,
-        })
+        let settings = self.settings(level);
+        let mut scene = Scene::from_json(self.scene, self.name)?;
+        if let Some(dx) = settings.spacing {
+            scene = scene.with_particle_spacing(dx);
+        }
+        if let Some(end) = settings.end {
+            scene.run.end_time = end;
+        }
+        Ok(scene)
     }
 
     /// U_avg = Re ν / (2 h1), the mean inlet velocity of Armaly's Re.
@@ -789,5 +820,27 @@ mod tests {
                 .collect();
             assert!((measured_flux(&doubled) - 2.0 * flux).abs() < 1e-12);
         }
+    }
+
+    /// Each level runs its own resolution and end: Re = 389's paper level
+    /// the scene's t = 1800, its quick and coarse levels t = 600 (the
+    /// snapshot's), Re = 100 the scene's t = 3000 at every level.
+    #[test]
+    fn each_level_runs_its_resolution_to_its_end() {
+        let ends = |case: &BackwardFacingStep| {
+            [Level::Quick, Level::Coarse, Level::Paper].map(|level| {
+                let scene = case.scene(level).unwrap();
+                (scene.parameters.particle_spacing, scene.run.end_time)
+            })
+        };
+        let (h1_32, h1_25) = (INLET / 32.0, INLET / 25.0);
+        let re389 = ends(&RE389);
+        assert_eq!(re389.map(|(_, end)| end), [600.0, 600.0, 1800.0]);
+        assert_eq!(re389[0].0, QUICK_SPACING);
+        assert_eq!(re389[1].0, 2.0 * QUICK_SPACING);
+        assert!((re389[2].0 - h1_32).abs() < 1e-12, "{}", re389[2].0);
+        let re100 = ends(&RE100);
+        assert_eq!(re100.map(|(_, end)| end), [3000.0; 3]);
+        assert!((re100[2].0 - h1_25).abs() < 1e-12, "{}", re100[2].0);
     }
 }
