@@ -3,20 +3,17 @@
 //! ρ g (H − y), the kinetic energy per unit mass, and (with a submerged disc)
 //! the pressure force on the disc against its buoyancy.
 //!
-//!     cargo run --release -p sph-boundary --example hydrostatic_tank -- [ACROSS] [C0/√(gH)] [END] [shift|noshift] [disc] [WALL]
+//!     cargo run --release -p sph-boundary --example boundaries -- hydrostatic-tank [ACROSS] [C0/√(gH)] [END] [shift|noshift] [disc] [WALL]
 //!
 //! ACROSS: particles across the depth (40); C0/√(gH): sound speed (10);
 //! END: t √(g/H) (10); WALL: height of the walls above the water (0.2).
 
-#[path = "../tests/integration/common/mod.rs"]
-mod common;
-
-use common::row_means;
-use common::tank::{settled_tank, Settings, DEPTH, G, RHO};
+use crate::common::row_means;
+use crate::common::tank::{settled_tank, Settings, DEPTH, G, RHO};
 use sph_core::prelude::*;
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+/// Runs the scene with the arguments after its name (the module doc).
+pub fn run(args: &[String]) {
     let number = |k: usize, default: f64| args.get(k).map_or(default, |v| v.parse().expect("a number"));
     let radius = 0.1 * DEPTH;
     let settings = Settings {

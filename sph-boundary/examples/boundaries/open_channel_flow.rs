@@ -2,7 +2,7 @@
 //! slope 0.001, inflow u and p imposed, outflow evolved). Prints the MSEP of
 //! Eq. 13 at x = H every t√(g/H) = 5, the particle count and the depth.
 //!
-//!     cargo run --release -p sph-boundary --example open_channel_flow -- [Re] [ACROSS] [END] [proposed|federico]
+//!     cargo run --release -p sph-boundary --example boundaries -- open-channel-flow [Re] [ACROSS] [END] [proposed|federico]
 //!
 //! Re (10), ACROSS: particles across the depth (32), END: t√(g/H) (100).
 //!
@@ -11,14 +11,11 @@
 //! 0.4 %. `federico`: 1.56 % at worst until a frozen outflow particle
 //! enters the bed at t√(g/H) = 38.
 
-#[path = "../tests/integration/common/mod.rs"]
-mod common;
-
-use common::open_channel_flow::{msep, open_channel_flow, viscosity, Inflow, Settings, DEPTH, G};
+use crate::common::open_channel_flow::{msep, open_channel_flow, viscosity, Inflow, Settings, DEPTH, G};
 use sph_core::prelude::*;
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+/// Runs the scene with the arguments after its name (the module doc).
+pub fn run(args: &[String]) {
     let number = |k: usize, default: f64| args.get(k).map_or(default, |v| v.parse().expect("a number"));
     let settings = Settings {
         reynolds: number(0, 10.0),

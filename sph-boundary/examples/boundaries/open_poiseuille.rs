@@ -5,7 +5,7 @@
 //! thresholds; at the end, the buffers' bookkeeping. A step error is printed
 //! and ends the run with status 1.
 //!
-//!     cargo run --release -p sph-boundary --example open_poiseuille -- [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|pressure|driven|plug] [shift|noshift] [free|guided]
+//!     cargo run --release -p sph-boundary --example boundaries -- open-poiseuille [ACROSS] [FLOW-THROUGHS] [fed|zero-gradient|pressure|driven|plug] [shift|noshift] [free|guided]
 //!
 //! Re = u_max H/ν = 10, body force 8νu_max/H² along the channel, no-slip plates:
 //! - fed (default): the inflow imposes the parabola and p = 0, the outflow
@@ -20,11 +20,8 @@
 //! `guided` makes both buffers move their particles along their normal only
 //! (`OpenBoundary::guided`).
 
-#[path = "../tests/integration/common/mod.rs"]
-mod common;
-
-use common::open_channel::{open_channel, Settings, HEIGHT, LENGTH};
-use common::{relative_l2, row_means_in};
+use crate::common::open_channel::{open_channel, Settings, HEIGHT, LENGTH};
+use crate::common::{relative_l2, row_means_in};
 use sph_boundary::WallCondition;
 use sph_core::prelude::*;
 
@@ -37,8 +34,8 @@ fn parabola(y: f64, _t: f64) -> f64 {
     4.0 * y * (HEIGHT - y) / (HEIGHT * HEIGHT)
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
+/// Runs the scene with the arguments after its name (the module doc).
+pub fn run(args: &[String]) {
     let number = |k: usize, default: f64| args.get(k).map_or(default, |v| v.parse().expect("a number"));
     let across = number(0, 20.0) as usize;
     let passes = number(1, 10.0);
