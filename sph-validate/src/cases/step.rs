@@ -104,11 +104,12 @@
 //! balance closed to 8.7 × 10⁻¹³, but the density 5.05 % from ρ0 at step 4
 //! (the start's meeting parabolas, `RE389_QUICK`). Run on from that end
 //! (its checkpoint with the end moved: the trajectory of a run to the
-//! later end), x_r/S reads 7.22, 7.50, 8.03 and 7.86 at t = 700, 800, 852
-//! and 884 (−1.7 to +0.4 % at the last two), while the top wall's bubble
-//! shrinks to 2.4–3.4 S and moves upstream (x/S 4.2–7.1 at t = 884): the
-//! flow was still developing at t = 600, so the scene now runs to
-//! t = 1800 (`RE389_QUICK_END`). The convergence read from the t = 600
+//! later end), x_r/S reads 7.22 and 7.50 at t = 700 and 800, then
+//! 7.51–8.03 over t = 852–1018 (8.03, 7.86, 7.96, 7.77, 7.51, 7.95 and
+//! 7.68 at t = 852, 884, 900, 917, 951, 978 and 1018, the case's measure
+//! on the run's checkpoints: −6.1 to +0.4 %), while the top wall's bubble
+//! shrinks to 1.8–3.4 S: the flow was still developing at t = 600, so the
+//! scene now runs to t = 1800 (`RE389_QUICK_END`). The convergence read from the t = 600
 //! runs, the mean x_r/S −21.3 % at S/10 (the gate), −17.8 % at S/15
 //! (2026-12-17, still rising at t = 600) and −15.5 % at h1/32, first order
 //! towards about −12.6 %, mixed the S/10 flow, unsteady about its mean by
@@ -329,9 +330,9 @@ const RE389_QUICK: Settings = Settings {
 /// Decision: the paper level runs three times longer than the quick one.
 /// At the paper's h1/32 the bottom wall's recirculation is still growing
 /// at t = 600 (x_r/S 6.09 at t = 300, 7.19 at 600; run on from that
-/// checkpoint, 7.22 at 700, 7.50 at 800 and 8.03 at 852, against the
-/// grid's 8.00), while the top wall's shrinks (4.1 S long at t = 600,
-/// 2.4 S at 784), and the paper itself reaches its steady state "after
+/// checkpoint, 7.22 at 700, 7.50 at 800, then 7.51–8.03 over t = 852–1018,
+/// against the grid's 8.00), while the top wall's shrinks (4.1 S long at
+/// t = 600, 1.8–3.4 S after), and the paper itself reaches its steady state "after
 /// around 120 000 steps" (this scene's 1800 are about 74 000). The S/10
 /// flow of the quick level is unsteady about a mean that t = 600 already
 /// shows: run on to t = 1800 (2026-12-17, `docs/VALIDATION.md`, "Re = 389:
