@@ -396,8 +396,10 @@ impl<const D: usize> Simulation<D> {
         &self.surface
     }
 
-    /// Advances the run by one time step of the chosen integrator.
-    pub fn step(&mut self) -> Result<StepReport, StepError> {
+    /// Advances the run by one time step of the chosen integrator, for any
+    /// dimension: the body of [`Simulation::step`], which a two- or
+    /// three-dimensional run calls instead (it is compiled once, here).
+    pub fn advance(&mut self) -> Result<StepReport, StepError> {
         let dt = match self.parameters.integrator {
             IntegratorChoice::Leapfrog => self.step_leapfrog()?,
             IntegratorChoice::RungeKutta4 => self.step_rk4()?,
@@ -1066,6 +1068,28 @@ impl<const D: usize> Simulation<D> {
         }
     }
 }
+
+/// `step` for two and three dimensions, each compiled once in this crate.
+///
+/// Decision: not one generic `step`. At `opt-level = 3` rustc does not
+/// share the instances of a generic function between crates, so a generic
+/// step was generated again, with the whole pipeline behind it, in every
+/// crate and test binary that steps a simulation (docs/PERFORMANCE.md,
+/// "Compile time"); these non-generic ones are linked instead. Code
+/// generic over the dimension calls [`Simulation::advance`].
+macro_rules! step_in_dimension {
+    ($($d:literal),*) => {$(
+        impl Simulation<$d> {
+            /// Advances the run by one time step of the chosen integrator
+            /// ([`Simulation::advance`]).
+            pub fn step(&mut self) -> Result<StepReport, StepError> {
+                self.advance()
+            }
+        }
+    )*};
+}
+
+step_in_dimension!(2, 3);
 
 /// Applies `update(i, value)` to the values of integrated particles, in parallel.
 /// Calls `hook` on every boundary in order, each call timed into the

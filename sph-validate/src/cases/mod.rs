@@ -293,7 +293,7 @@ pub fn smoke_monitored(scene: &Scene) -> Result<(), Box<dyn Error>> {
 }
 
 /// The smoke run of `Case::smoke`: a few steps of `sim`.
-pub fn smoke_steps<const D: usize>(mut sim: Simulation<D>) -> Result<(), Box<dyn Error>> {
+pub fn smoke_steps(mut sim: Simulation<2>) -> Result<(), Box<dyn Error>> {
     for _ in 0..SMOKE_STEPS {
         sim.step()?;
     }
