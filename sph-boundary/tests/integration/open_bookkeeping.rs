@@ -5,8 +5,8 @@
 //!
 //! The scene: a body-driven channel 20 particles across with a prescribed
 //! parabolic inflow and an evolved outflow (the `boundaries` example's
-//! `open-poiseuille`, mode `fed`), run 400 steps (0.9 flow-through times: about 900 particles
-//! created and as many deleted).
+//! `open-poiseuille`, mode `fed`), run 400 steps (0.9 flow-through times:
+//! about 900 particles created and as many deleted).
 
 use crate::common;
 

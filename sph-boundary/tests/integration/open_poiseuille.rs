@@ -14,8 +14,8 @@
 //! the mass between the plates (a free surface does in the paper's open
 //! channel): this channel then drained slowly, 2.3 % of its particles and a
 //! profile error of 2.8 % after 10 flow-through times (the `boundaries`
-//! example's `open-poiseuille`, mode `zero-gradient`), while it holds both within 0.4 % here.
-//! Measured: profile 0.316 %, count −0.50 %.
+//! example's `open-poiseuille`, mode `zero-gradient`), while it holds both
+//! within 0.4 % here. Measured: profile 0.316 %, count −0.50 %.
 //!
 //! The same channel started from rest with its inflow evolved (velocity and
 //! pressure, as the body-driven backward-facing step of the paper's §4.3.2)

@@ -109,12 +109,12 @@
 //! 7.68 at t = 852, 884, 900, 917, 951, 978 and 1018, the case's measure
 //! on the run's checkpoints: −6.1 to +0.4 %), while the top wall's bubble
 //! shrinks to 1.8–3.4 S: the flow was still developing at t = 600, so the
-//! scene now runs to t = 1800 (`RE389_QUICK_END`). The convergence read from the t = 600
-//! runs, the mean x_r/S −21.3 % at S/10 (the gate), −17.8 % at S/15
-//! (2026-12-17, still rising at t = 600) and −15.5 % at h1/32, first order
-//! towards about −12.6 %, mixed the S/10 flow, unsteady about its mean by
-//! then, with finer flows that had not developed. The quick level (in the
-//! gate) guards only what S/10 gives (`RE389_QUICK`).
+//! scene now runs to t = 1800 (`RE389_QUICK_END`). The convergence read
+//! from the t = 600 runs, the mean x_r/S −21.3 % at S/10 (the gate),
+//! −17.8 % at S/15 (2026-12-17, still rising at t = 600) and −15.5 % at
+//! h1/32, first order towards about −12.6 %, mixed the S/10 flow, unsteady
+//! about its mean by then, with finer flows that had not developed. The
+//! quick level (in the gate) guards only what S/10 gives (`RE389_QUICK`).
 //!
 //! None of the inflow (its parabola prescribed for the whole run),
 //! compressibility (c0 = 20), the time step (halved), the density
@@ -332,13 +332,14 @@ const RE389_QUICK: Settings = Settings {
 /// at t = 600 (x_r/S 6.09 at t = 300, 7.19 at 600; run on from that
 /// checkpoint, 7.22 at 700, 7.50 at 800, then 7.51–8.03 over t = 852–1018,
 /// against the grid's 8.00), while the top wall's shrinks (4.1 S long at
-/// t = 600, 1.8–3.4 S after), and the paper itself reaches its steady state "after
-/// around 120 000 steps" (this scene's 1800 are about 74 000). The S/10
-/// flow of the quick level is unsteady about a mean that t = 600 already
-/// shows: run on to t = 1800 (2026-12-17, `docs/VALIDATION.md`, "Re = 389:
-/// the shortfall of x_r/S") its x_r/S read 5.59–6.46 from t = 1000 to
-/// 1800 (mean 6.17) against the mean of 6.14 over the gate's t = 300–600,
-/// so the quick level keeps its end and its snapshot.
+/// t = 600, 1.8–3.4 S after), and the paper itself reaches its steady
+/// state "after around 120 000 steps" (this scene's 1800 are about
+/// 74 000). The S/10 flow of the quick level is unsteady about a mean
+/// that t = 600 already shows: run on to t = 1800 (2026-12-17,
+/// `docs/VALIDATION.md`, "Re = 389: the shortfall of x_r/S") its x_r/S
+/// read 5.59–6.46 from t = 1000 to 1800 (mean 6.17) against the mean of
+/// 6.14 over the gate's t = 300–600, so the quick level keeps its end and
+/// its snapshot.
 const RE389_QUICK_END: f64 = 600.0;
 
 /// The step at one Reynolds number.
