@@ -9,17 +9,43 @@
 //! symmetric form (`sph_core::momentum`, `PressureForm`) the first grew to
 //! 23.8 Pa and the second to 181.1 Pa by t = 1 s, both still growing; with
 //! the difference form (`buffer_pressure_form`), at most 0.1 Pa and 28.5 Pa
-//! (2.4 and 28.5 Pa up to t = 1.8 s).
+//! (2.4 and 28.5 Pa up to t = 1.8 s). Measured again (2026-12-23): the
+//! difference form 0.8 and 26.6 Pa up to t = 1 s; the symmetric form's
+//! second mode passed its limit at the sample of t = 0.8 s (74.1 Pa), where
+//! its run now stops.
 
 use serde_json::json;
 use sph_core::prelude::*;
 use sph_io::Scene;
 
 const HEIGHT: f64 = 0.8;
+/// The bound (Pa) on the first transverse mode, which lifts a body on the
+/// centreline: 1 % of ρU² = 1000 Pa (C_L below 0.01 on the cylinder).
+const FIRST_MODE_LIMIT: f64 = 10.0;
+/// The bound (Pa) on the second, which only modulates a body's drag: 6 %
+/// of ρU².
+const SECOND_MODE_LIMIT: f64 = 60.0;
 
-/// The largest |amplitude| (Pa) of the first two transverse pressure modes
-/// of the fluid, sampled every 0.1 s up to `end`, and the largest |v|.
-fn transverse_modes(buffers: &str, spacing: f64, length: f64, end: f64) -> (f64, f64, f64) {
+/// What a run of the plug flow rang: the largest |amplitude| (Pa) of the
+/// first two transverse pressure modes of the fluid and the largest |v|
+/// over its samples, and the time of its last sample.
+struct Ringing {
+    first: f64,
+    second: f64,
+    transverse_speed: f64,
+    until: f64,
+}
+
+impl Ringing {
+    fn past_a_limit(&self) -> bool {
+        self.first > FIRST_MODE_LIMIT || self.second > SECOND_MODE_LIMIT
+    }
+}
+
+/// The plug flow's [`Ringing`], sampled every 0.1 s up to `end`, or up to
+/// the first sample past a limit where `stop_past_a_limit` is set (a
+/// baseline that must ring needs no sample after it has).
+fn transverse_modes(buffers: &str, spacing: f64, length: f64, end: f64, stop_past_a_limit: bool) -> Ringing {
     let scene = json!({
         "name": "plug",
         "parameters": {
@@ -48,9 +74,14 @@ fn transverse_modes(buffers: &str, spacing: f64, length: f64, end: f64) -> (f64,
         .build()
         .unwrap()
         .simulation;
-    let (mut first, mut second, mut transverse_speed) = (0.0_f64, 0.0_f64, 0.0_f64);
+    let mut ringing = Ringing {
+        first: 0.0,
+        second: 0.0,
+        transverse_speed: 0.0,
+        until: 0.0,
+    };
     let mut sample = 0.1;
-    while sample <= end + 1e-9 {
+    while sample <= end + 1e-9 && !(stop_past_a_limit && ringing.past_a_limit()) {
         while sim.time() < sample {
             sim.step().unwrap();
         }
@@ -68,32 +99,49 @@ fn transverse_modes(buffers: &str, spacing: f64, length: f64, end: f64) -> (f64,
                 .sum::<f64>()
                 / fluid.len() as f64
         };
-        first = first.max(mode(1.0).abs());
-        second = second.max(mode(2.0).abs());
+        ringing.first = ringing.first.max(mode(1.0).abs());
+        ringing.second = ringing.second.max(mode(2.0).abs());
         for &i in &fluid {
-            transverse_speed = transverse_speed.max(p.velocity[i].y.abs());
+            ringing.transverse_speed = ringing.transverse_speed.max(p.velocity[i].y.abs());
         }
+        ringing.until = sim.time();
         sample += 0.1;
     }
-    (first, second, transverse_speed)
+    ringing
 }
 
 #[test]
 fn a_plug_flow_under_a_background_pressure_rings_no_transverse_mode_with_difference_buffers() {
-    let (first, second, v) = transverse_modes("Difference", 0.01, 0.75, 1.0);
-    let (first_s, second_s, v_s) = transverse_modes("Symmetric", 0.01, 0.75, 1.0);
+    let difference = transverse_modes("Difference", 0.01, 0.75, 1.0, false);
+    let symmetric = transverse_modes("Symmetric", 0.01, 0.75, 1.0, true);
     println!(
-        "transverse modes up to t = 1 s: difference form {first:.1} / {second:.1} Pa (max |v| {v:.4} m/s), \
-         symmetric form {first_s:.1} / {second_s:.1} Pa (max |v| {v_s:.4} m/s)"
+        "transverse modes up to t = {:.1} s: difference form {:.1} / {:.1} Pa (max |v| {:.4} m/s); \
+         symmetric form up to t = {:.1} s, {:.1} / {:.1} Pa (max |v| {:.4} m/s)",
+        difference.until,
+        difference.first,
+        difference.second,
+        difference.transverse_speed,
+        symmetric.until,
+        symmetric.first,
+        symmetric.second,
+        symmetric.transverse_speed
     );
-    // In units of ρU² = 1000 Pa: the first mode, which lifts a body on the
-    // centreline, below 1 % (C_L below 0.01 on the cylinder); the second,
-    // which only modulates its drag, below 6 %.
-    assert!(first < 10.0, "first transverse mode {first:.1} Pa");
-    assert!(second < 60.0, "second transverse mode {second:.1} Pa");
-    // The symmetric form is what the check must tell apart.
     assert!(
-        first_s > 10.0 || second_s > 60.0,
-        "symmetric form: {first_s:.1} / {second_s:.1} Pa"
+        difference.first < FIRST_MODE_LIMIT,
+        "first transverse mode {:.1} Pa",
+        difference.first
+    );
+    assert!(
+        difference.second < SECOND_MODE_LIMIT,
+        "second transverse mode {:.1} Pa",
+        difference.second
+    );
+    // The symmetric form is what the check must tell apart, within the
+    // same time.
+    assert!(
+        symmetric.past_a_limit(),
+        "symmetric form up to t = 1 s: {:.1} / {:.1} Pa",
+        symmetric.first,
+        symmetric.second
     );
 }
