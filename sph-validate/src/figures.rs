@@ -309,6 +309,11 @@ pub fn flow_snapshot(
 
 /// Draws with `draw` on a fresh canvas of `size` and writes the PNG
 /// atomically to `path`.
+///
+/// Decision: the canvas is drawn in memory and encoded by the `png` crate,
+/// not by plotters' own file backend, which brings in the whole `image`
+/// crate (and its JPEG decoder) for the one format written here: a fifth
+/// of the dependencies' compile.
 fn draw_png(
     path: &Path,
     size: (u32, u32),
@@ -322,14 +327,28 @@ fn draw_png(
         .file_name()
         .ok_or("a figure needs a file name")?
         .to_string_lossy();
-    let temporary = path.with_file_name(format!(".{name}.partial.png"));
+    let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
     {
-        let root = BitMapBackend::new(&temporary, size).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
         root.fill(&WHITE)?;
         draw(&root)?;
         root.present()?;
     }
+    let temporary = path.with_file_name(format!(".{name}.partial.png"));
+    write_rgb_png(&temporary, size, &rgb)?;
     std::fs::rename(&temporary, path)?;
+    Ok(())
+}
+
+/// Writes 8-bit RGB pixels, row by row from the top, as a PNG file.
+fn write_rgb_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> Result<(), FigureError> {
+    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
+    let mut encoder = png::Encoder::new(file, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    let mut writer = encoder.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
     Ok(())
 }
 
