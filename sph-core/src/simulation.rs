@@ -913,35 +913,8 @@ impl<const D: usize> Simulation<D> {
             });
     }
 
-    /// Initial particle packing: `iterations` shifts of Eq. 6–8 applied to
-    /// the fluid at rest, before the first step, with walls, buffers and
-    /// every field but the positions held (no Taylor correction: the state
-    /// is re-imposed at the packed positions by whoever built it). Returns
-    /// the largest displacement of each iteration, in units of Δx.
-    ///
-    /// Decision: a lattice cut by a curved wall leaves its first layer
-    /// unevenly spread against the wall's offset rings, and under a
-    /// background pressure the symmetric pressure term, 2p Σ_j ∇_i W_ij V_j,
-    /// pushes those particles into the gaps at the first steps: a density
-    /// transient of 1.2–1.3 % beside the cylinder within 30 steps
-    /// (D/Δx = 8, 10 and 15), past the weakly compressible 1 %. The shifting
-    /// gradient is the same sum, weighted towards close pairs (Eq. 6), so
-    /// iterating the run's own shift on the still fluid spreads it evenly
-    /// against the walls before the pressure can push it; each iteration is
-    /// the shift of one step at the run's first time step, clamped to
-    /// 0.05Δx (Eq. 8).
-    ///
-    /// Decision: the boundaries' shift constraints (the walls' "never
-    /// towards the wall", `sph_boundary::Wall`) are not applied while
-    /// packing: they are what keeps those gaps open (with them, packing at
-    /// D/Δx = 15 moved no particle more than 0.009Δx and the start still
-    /// reached 1.32 %). The wall particles are in the sum and hold the fluid
-    /// off: after packing, the fluid particle nearest the cylinder stands
-    /// 0.41–0.45Δx from its surface (D/Δx = 8, 10, 15), and the start stays
-    /// within 0.26–0.73 %.
-    ///
-    /// Panics if the parameters disable shifting.
-    pub fn pack_fluid(&mut self, iterations: usize) -> Result<Vec<f64>, StepError> {
+    /// The generic body of `pack_fluid` (its doc gives the decisions).
+    fn pack(&mut self, iterations: usize) -> Result<Vec<f64>, StepError> {
         assert!(
             self.parameters.shifting.enabled,
             "packing shifts the fluid: enable shifting to pack"
@@ -1069,15 +1042,16 @@ impl<const D: usize> Simulation<D> {
     }
 }
 
-/// `step` for two and three dimensions, each compiled once in this crate.
+/// `step` and `pack_fluid` for two and three dimensions, each compiled
+/// once in this crate.
 ///
-/// Decision: not one generic `step`. At `opt-level = 3` rustc does not
-/// share the instances of a generic function between crates, so a generic
-/// step was generated again, with the whole pipeline behind it, in every
-/// crate and test binary that steps a simulation (docs/PERFORMANCE.md,
-/// "Compile time"); these non-generic ones are linked instead. Code
-/// generic over the dimension calls [`Simulation::advance`].
-macro_rules! step_in_dimension {
+/// Decision: not generic. At `opt-level = 3` rustc does not share the
+/// instances of a generic function between crates, so a generic step or
+/// packing was generated again, with the whole pipeline behind it, in every
+/// crate and test binary that steps or packs a simulation
+/// (docs/PERFORMANCE.md, "Compile time"); these non-generic ones are linked
+/// instead. Code generic over the dimension calls [`Simulation::advance`].
+macro_rules! compiled_once_in_dimension {
     ($($d:literal),*) => {$(
         impl Simulation<$d> {
             /// Advances the run by one time step of the chosen integrator
@@ -1085,11 +1059,43 @@ macro_rules! step_in_dimension {
             pub fn step(&mut self) -> Result<StepReport, StepError> {
                 self.advance()
             }
+
+            /// Initial particle packing: `iterations` shifts of Eq. 6–8 applied to
+            /// the fluid at rest, before the first step, with walls, buffers and
+            /// every field but the positions held (no Taylor correction: the state
+            /// is re-imposed at the packed positions by whoever built it). Returns
+            /// the largest displacement of each iteration, in units of Δx.
+            ///
+            /// Decision: a lattice cut by a curved wall leaves its first layer
+            /// unevenly spread against the wall's offset rings, and under a
+            /// background pressure the symmetric pressure term, 2p Σ_j ∇_i W_ij V_j,
+            /// pushes those particles into the gaps at the first steps: a density
+            /// transient of 1.2–1.3 % beside the cylinder within 30 steps
+            /// (D/Δx = 8, 10 and 15), past the weakly compressible 1 %. The shifting
+            /// gradient is the same sum, weighted towards close pairs (Eq. 6), so
+            /// iterating the run's own shift on the still fluid spreads it evenly
+            /// against the walls before the pressure can push it; each iteration is
+            /// the shift of one step at the run's first time step, clamped to
+            /// 0.05Δx (Eq. 8).
+            ///
+            /// Decision: the boundaries' shift constraints (the walls' "never
+            /// towards the wall", `sph_boundary::Wall`) are not applied while
+            /// packing: they are what keeps those gaps open (with them, packing at
+            /// D/Δx = 15 moved no particle more than 0.009Δx and the start still
+            /// reached 1.32 %). The wall particles are in the sum and hold the fluid
+            /// off: after packing, the fluid particle nearest the cylinder stands
+            /// 0.41–0.45Δx from its surface (D/Δx = 8, 10, 15), and the start stays
+            /// within 0.26–0.73 %.
+            ///
+            /// Panics if the parameters disable shifting.
+            pub fn pack_fluid(&mut self, iterations: usize) -> Result<Vec<f64>, StepError> {
+                self.pack(iterations)
+            }
         }
     )*};
 }
 
-step_in_dimension!(2, 3);
+compiled_once_in_dimension!(2, 3);
 
 /// Applies `update(i, value)` to the values of integrated particles, in parallel.
 /// Calls `hook` on every boundary in order, each call timed into the
