@@ -113,8 +113,15 @@
 //! from the t = 600 runs, the mean x_r/S −21.3 % at S/10 (the gate),
 //! −17.8 % at S/15 (2026-12-17, still rising at t = 600) and −15.5 % at
 //! h1/32, first order towards about −12.6 %, mixed the S/10 flow, unsteady
-//! about its mean by then, with finer flows that had not developed. The
-//! quick level (in the gate) guards only what S/10 gives (`RE389_QUICK`).
+//! about its mean by then, with finer flows that had not developed.
+//! Evaluated by this case at t = 1477 of that run's 1800 (2026-12-24: its
+//! checkpoint resumed with the end set to 1400, so that the case ends at
+//! once and its last half holds the instants of t = 900–1350), the paper
+//! level is met there: x_r/S 7.8425, −2.0 % (instants 7.96, 7.67, 7.91
+//! and 7.83 at t = 900, 1050, 1200 and 1350), the profiles 1.9, 2.4, 3.0
+//! and 4.1 %, the mass error 1.43 %, the Re of the flux 386.7, a top-wall
+//! bubble 2.2 S long; its verdict at t = 1800 is not yet in. The quick
+//! level (in the gate) guards only what S/10 gives (`RE389_QUICK`).
 //!
 //! None of the inflow (its parabola prescribed for the whole run),
 //! compressibility (c0 = 20), the time step (halved), the density
