@@ -312,8 +312,10 @@ pub fn flow_snapshot(
 ///
 /// Decision: the canvas is drawn in memory and encoded by the `png` crate,
 /// not by plotters' own file backend, which brings in the whole `image`
-/// crate (and its JPEG decoder) for the one format written here: a fifth
-/// of the dependencies' compile.
+/// crate (and its JPEG decoder) for the one format written here: 74 of the
+/// dependencies' some 500 unit-seconds in a timings build
+/// (docs/PERFORMANCE.md, "Compile time"). A failed write leaves no partial
+/// file.
 fn draw_png(
     path: &Path,
     size: (u32, u32),
@@ -335,7 +337,11 @@ fn draw_png(
         root.present()?;
     }
     let temporary = path.with_file_name(format!(".{name}.partial.png"));
-    write_rgb_png(&temporary, size, &rgb)?;
+    if let Err(e) = write_rgb_png(&temporary, size, &rgb) {
+        // The write's error is the one to report, not a failed clean-up.
+        let _ = std::fs::remove_file(&temporary);
+        return Err(e);
+    }
     std::fs::rename(&temporary, path)?;
     Ok(())
 }

@@ -114,13 +114,14 @@
 //! −17.8 % at S/15 (2026-12-17, still rising at t = 600) and −15.5 % at
 //! h1/32, first order towards about −12.6 %, mixed the S/10 flow, unsteady
 //! about its mean by then, with finer flows that had not developed.
-//! Evaluated by this case at t = 1477 of that run's 1800 (2026-12-24: its
-//! checkpoint resumed with the end set to 1400, so that the case ends at
-//! once and its last half holds the instants of t = 900–1350), the paper
-//! level is met there: x_r/S 7.8425, −2.0 % (instants 7.96, 7.67, 7.91
-//! and 7.83 at t = 900, 1050, 1200 and 1350), the profiles 1.9, 2.4, 3.0
-//! and 4.1 %, the mass error 1.43 %, the Re of the flux 386.7, a top-wall
-//! bubble 2.2 S long; its verdict at t = 1800 is not yet in. The quick
+//! Run on to t = 1800 (2026-12-24, 73 847 steps in all), the paper level
+//! is met: x_r/S 7.7831, −2.7 % (the paper's own 7.84, Armaly's 7.94; the
+//! instants 7.96, 7.67, 7.91, 7.83, 7.64, 7.58 and 7.90 every 150 from
+//! t = 900), the profiles 2.2, 2.4, 3.5 and 3.8 % of the reference
+//! maximum, the mass error 1.53 % (45 048 → 45 831 particles; the paper's
+//! 2.13 %), the Re of the flux 383.9; reported, a top-wall bubble 5.2 S
+//! long at the end that the grid solution does not have (2.2 S at
+//! t = 1477, 1.6–5.5 S over the run-on). The quick
 //! level (in the gate) guards only what S/10 gives (`RE389_QUICK`).
 //!
 //! None of the inflow (its parabola prescribed for the whole run),
@@ -338,8 +339,9 @@ const RE389_QUICK: Settings = Settings {
 /// At the paper's h1/32 the bottom wall's recirculation is still growing
 /// at t = 600 (x_r/S 6.09 at t = 300, 7.19 at 600; run on from that
 /// checkpoint, 7.22 at 700, 7.50 at 800, then 7.51–8.03 over t = 852–1018,
-/// against the grid's 8.00), while the top wall's shrinks (4.1 S long at
-/// t = 600, 1.8–3.4 S after), and the paper itself reaches its steady
+/// against the grid's 8.00; its mean over t = 900–1800 is 7.78, −2.7 %,
+/// and the paper level is met at t = 1800), while the top wall's shrinks
+/// (4.1 S long at t = 600, 1.6–5.5 S after), and the paper itself reaches its steady
 /// state "after around 120 000 steps" (this scene's 1800 are about
 /// 74 000). The S/10 flow of the quick level is unsteady about a mean
 /// that t = 600 already shows: run on to t = 1800 (2026-12-17,
