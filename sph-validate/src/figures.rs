@@ -308,27 +308,20 @@ pub fn flow_snapshot(
 }
 
 /// Draws with `draw` on a fresh canvas of `size` and writes the PNG
-/// atomically to `path`.
+/// atomically to `path` ([`sph_io::write_atomic`]: no partial file is
+/// left, even by a failed write).
 ///
 /// Decision: the canvas is drawn in memory and encoded by the `png` crate,
 /// not by plotters' own file backend, which brings in the whole `image`
 /// crate (and its JPEG decoder) for the one format written here: 74 of the
 /// dependencies' some 500 unit-seconds in a timings build
-/// (docs/PERFORMANCE.md, "Compile time"). A failed write leaves no partial
-/// file.
+/// (docs/PERFORMANCE.md, "Compile time").
 fn draw_png(
     path: &Path,
     size: (u32, u32),
     draw: impl FnOnce(&DrawingArea<BitMapBackend, Shift>) -> Result<(), FigureError>,
 ) -> Result<(), FigureError> {
     register_font();
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent)?;
-    }
-    let name = path
-        .file_name()
-        .ok_or("a figure needs a file name")?
-        .to_string_lossy();
     let mut rgb = vec![0u8; 3 * size.0 as usize * size.1 as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, size).into_drawing_area();
@@ -336,26 +329,20 @@ fn draw_png(
         draw(&root)?;
         root.present()?;
     }
-    let temporary = path.with_file_name(format!(".{name}.partial.png"));
-    if let Err(e) = write_rgb_png(&temporary, size, &rgb) {
-        // The write's error is the one to report, not a failed clean-up.
-        let _ = std::fs::remove_file(&temporary);
-        return Err(e);
-    }
-    std::fs::rename(&temporary, path)?;
+    sph_io::write_atomic(path, &encode_png(size, &rgb)?)?;
     Ok(())
 }
 
-/// Writes 8-bit RGB pixels, row by row from the top, as a PNG file.
-fn write_rgb_png(path: &Path, (width, height): (u32, u32), rgb: &[u8]) -> Result<(), FigureError> {
-    let file = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut encoder = png::Encoder::new(file, width, height);
+/// 8-bit RGB pixels, row by row from the top, encoded as a PNG file.
+fn encode_png((width, height): (u32, u32), rgb: &[u8]) -> Result<Vec<u8>, FigureError> {
+    let mut bytes = Vec::new();
+    let mut encoder = png::Encoder::new(&mut bytes, width, height);
     encoder.set_color(png::ColorType::Rgb);
     encoder.set_depth(png::BitDepth::Eight);
     let mut writer = encoder.write_header()?;
     writer.write_image_data(rgb)?;
     writer.finish()?;
-    Ok(())
+    Ok(bytes)
 }
 
 /// A vertical colour bar from `lo` (bottom) to `hi` (top) with five ticks.

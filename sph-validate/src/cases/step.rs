@@ -121,8 +121,8 @@
 //! maximum, the mass error 1.53 % (45 048 → 45 831 particles; the paper's
 //! 2.13 %), the Re of the flux 383.9; reported, a top-wall bubble 5.2 S
 //! long at the end that the grid solution does not have (2.2 S at
-//! t = 1477, 1.6–5.5 S over the run-on). The quick
-//! level (in the gate) guards only what S/10 gives (`RE389_QUICK`).
+//! t = 1477, 1.6–5.5 S over the run-on). The quick level (in the gate)
+//! guards only what S/10 gives (`RE389_QUICK`).
 //!
 //! None of the inflow (its parabola prescribed for the whole run),
 //! compressibility (c0 = 20), the time step (halved), the density
@@ -341,9 +341,9 @@ const RE389_QUICK: Settings = Settings {
 /// checkpoint, 7.22 at 700, 7.50 at 800, then 7.51–8.03 over t = 852–1018,
 /// against the grid's 8.00; its mean over t = 900–1800 is 7.78, −2.7 %,
 /// and the paper level is met at t = 1800), while the top wall's shrinks
-/// (4.1 S long at t = 600, 1.6–5.5 S after), and the paper itself reaches its steady
-/// state "after around 120 000 steps" (this scene's 1800 are about
-/// 74 000). The S/10 flow of the quick level is unsteady about a mean
+/// (4.1 S long at t = 600, 1.6–5.5 S after), and the paper itself reaches
+/// its steady state "after around 120 000 steps" (this scene's 1800 are
+/// about 74 000). The S/10 flow of the quick level is unsteady about a mean
 /// that t = 600 already shows: run on to t = 1800 (2026-12-17,
 /// `docs/VALIDATION.md`, "Re = 389: the shortfall of x_r/S") its x_r/S
 /// read 5.59–6.46 from t = 1000 to 1800 (mean 6.17) against the mean of
